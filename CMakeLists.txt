@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.18)
+project(popup_book VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(POPUP_BUILD_TESTS "Build the C++ unit tests" ON)
+option(POPUP_BUILD_PYTHON "Build the Python module for Blender" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nlohmann_json 3 REQUIRED)
+
+# Our own code compiles without warnings; third-party headers are SYSTEM.
+set(POPUP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+file(GLOB POPUP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src/*.cpp)
+add_library(popup_core STATIC ${POPUP_SOURCES})
+target_include_directories(popup_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
+target_include_directories(popup_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+target_compile_options(popup_core PRIVATE ${POPUP_WARNINGS})
+
+add_executable(popup-book native/cli/main.cpp)
+target_link_libraries(popup-book PRIVATE popup_core)
+target_compile_options(popup-book PRIVATE ${POPUP_WARNINGS})
+set_target_properties(popup-book PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(POPUP_BUILD_PYTHON)
+  # The module must match the interpreter Blender runs (see scripts/blender-python).
+  if(NOT POPUP_PYTHON)
+    set(POPUP_PYTHON /usr/bin/python3)
+  endif()
+  set(Python_EXECUTABLE ${POPUP_PYTHON})
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_popup_native NO_EXTRAS native/python/module.cpp)
+  target_link_libraries(_popup_native PRIVATE popup_core)
+  # Put it where the add-on imports it from.
+  set_target_properties(_popup_native PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/addon/popup_book)
+endif()
+
+if(POPUP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  file(GLOB POPUP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/native/*.cpp)
+  add_executable(popup_tests ${POPUP_TEST_SOURCES})
+  target_link_libraries(popup_tests PRIVATE popup_core GTest::gtest GTest::gtest_main)
+  target_compile_options(popup_tests PRIVATE ${POPUP_WARNINGS})
+  target_compile_definitions(popup_tests PRIVATE
+    POPUP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  include(GoogleTest)
+  gtest_discover_tests(popup_tests DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,53 @@
+# The two commands: `make demo` (the main job) and `make test` (every test).
+# Both install what a fresh Debian 12 machine lacks and build what is missing.
+
+BUILD ?= build
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+PYTHON_FILE := $(BUILD)/blender-python.txt
+DEMO_OUT ?= $(BUILD)/demo
+
+.PHONY: all deps build test test-native test-python demo examples clean
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+# Which Python Blender embeds, asked once and kept.
+$(PYTHON_FILE): | deps
+	@mkdir -p $(BUILD)
+	@scripts/blender-python.sh > $@
+
+build: deps $(PYTHON_FILE)
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DPOPUP_BUILD_TESTS=ON -DPOPUP_BUILD_PYTHON=ON \
+	  -DPOPUP_PYTHON=$$(cat $(PYTHON_FILE)) > $(BUILD)/cmake.log \
+	  || { cat $(BUILD)/cmake.log; exit 1; }
+	@cmake --build $(BUILD) -j $(JOBS) -- --no-print-directory
+
+test: build
+	@$(MAKE) --no-print-directory test-native test-python
+
+test-native:
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-python:
+	@$$(cat $(PYTHON_FILE)) -m pytest -q tests/python
+
+# For now the demo simulates and checks every shipped example design.
+demo: build
+	@mkdir -p $(DEMO_OUT)
+	@set -e; for design in blend_samples/designs/*.json; do \
+	  name=$$(basename $$design .json); \
+	  $(BUILD)/popup-book simulate $$design -o $(DEMO_OUT)/$$name.json > /dev/null; \
+	  $(BUILD)/popup-book check $(DEMO_OUT)/$$name.json > $(DEMO_OUT)/$$name.check.txt \
+	    || { cat $(DEMO_OUT)/$$name.check.txt; exit 1; }; \
+	  echo "$$name: $$(tail -n 1 $(DEMO_OUT)/$$name.check.txt)"; \
+	done
+	@echo "demo: simulated designs with their motion and check reports are in $(DEMO_OUT)/"
+
+# Regenerates the example designs from scripts/example_designs.py.
+examples: build
+	@$$(cat $(PYTHON_FILE)) scripts/example_designs.py $(BUILD)/popup-book .
+
+clean:
+	rm -rf $(BUILD) addon/popup_book/_popup_native*.so

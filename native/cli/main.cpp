@@ -1,0 +1,181 @@
+// popup-book: the command line over the solver.
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "popup/collision.h"
+#include "popup/degrees_of_freedom.h"
+#include "popup/design_file.h"
+#include "popup/error.h"
+#include "popup/invariants.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: popup-book <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  simulate DESIGN.json -o OUT.json [--samples N]   recompute the motion from the linkage tree\n"
+    "  check DESIGN.json [--ground-collision on|off]     invariants, degrees of freedom, collisions\n"
+    "\n"
+    "Run 'popup-book <command> --help' for a command's options.\n";
+
+constexpr const char* kSimulateUsage =
+    "usage: popup-book simulate DESIGN.json -o OUT.json [--samples N] [--max-step MM]\n"
+    "\n"
+    "Rebuilds the patches, hinges and slits from the design's linkage tree and\n"
+    "writes the design with its motion: at least N states (default 64, at least\n"
+    "64), more where some vertex would move over MM millimetres (default 1)\n"
+    "between neighbouring states.\n";
+
+constexpr const char* kCheckUsage =
+    "usage: popup-book check DESIGN.json [--ground-collision on|off] [--max-step MM]\n"
+    "\n"
+    "Prints the kinematic invariants, the degrees of freedom and any collision\n"
+    "(which patches, for which t). The page counts as an obstacle when the\n"
+    "design's options say so, or as --ground-collision says. States are taken\n"
+    "so that no vertex moves over MM millimetres (default 0.1) between them.\n"
+    "Exits 1 when anything fails.\n";
+
+struct UsageError {
+  std::string message;
+};
+
+// Parses "COMMAND FILE [--flag value]..." with a fixed set of flags.
+struct Arguments {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> flags;
+};
+
+Arguments parse(int argc, char** argv, const std::vector<std::string>& known, const char* usage) {
+  Arguments args;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "-h" || a == "--help") {
+      std::cout << usage;
+      std::exit(0);
+    }
+    if (!a.empty() && a[0] == '-') {
+      bool ok = false;
+      for (const std::string& k : known) ok = ok || k == a;
+      if (!ok) throw UsageError{"unknown option '" + a + "'"};
+      if (i + 1 >= argc) throw UsageError{"option '" + a + "' needs a value"};
+      args.flags[a] = argv[++i];
+    } else {
+      args.positional.push_back(a);
+    }
+  }
+  return args;
+}
+
+double positive_number(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !(v > 0) || v > 1e6)
+    throw UsageError{flag + " takes a positive number, not '" + text + "'"};
+  return v;
+}
+
+int whole_number(const std::string& flag, const std::string& text, int lo, int hi) {
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (end == text.c_str() || *end != '\0' || v < lo || v > hi)
+    throw UsageError{flag + " takes a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                     ", not '" + text + "'"};
+  return static_cast<int>(v);
+}
+
+int simulate_command(int argc, char** argv) {
+  const Arguments args = parse(argc, argv, {"-o", "--output", "--samples", "--max-step"}, kSimulateUsage);
+  if (args.positional.size() != 1) throw UsageError{"simulate takes one design file"};
+  std::string out = args.flags.count("-o") ? args.flags.at("-o") : "";
+  if (args.flags.count("--output")) out = args.flags.at("--output");
+  if (out.empty()) throw UsageError{"simulate needs -o OUT.json"};
+  popup::MotionOptions options;
+  if (args.flags.count("--samples")) options.min_samples = whole_number("--samples", args.flags.at("--samples"), 64, 100000);
+  if (args.flags.count("--max-step")) options.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
+  popup::Design design = popup::read_design(args.positional[0]);
+  popup::simulate(design, options);
+  popup::write_design(design, out);
+  std::cout << "wrote " << out << ": " << design.mechanism.patches.size() << " patches, "
+            << design.mechanism.hinges.size() << " hinges, " << design.motion.t.size() << " states\n";
+  return 0;
+}
+
+const char* verdict(bool ok) { return ok ? "ok" : "FAIL"; }
+
+int check_command(int argc, char** argv) {
+  const Arguments args = parse(argc, argv, {"--ground-collision", "--max-step"}, kCheckUsage);
+  if (args.positional.size() != 1) throw UsageError{"check takes one design file"};
+  const popup::Design design = popup::read_design(args.positional[0]);
+  const popup::Mechanism& m = design.mechanism;
+  popup::CollisionOptions collision;
+  collision.ground_collision = design.ground_collision();
+  if (args.flags.count("--ground-collision")) {
+    const std::string v = args.flags.at("--ground-collision");
+    if (v != "on" && v != "off") throw UsageError{"--ground-collision takes on or off, not '" + v + "'"};
+    collision.ground_collision = v == "on";
+  }
+  if (args.flags.count("--max-step")) collision.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
+
+  std::cout << args.positional[0] << ": " << design.tree.nodes.size() << " linkage tree nodes ("
+            << design.tree.mechanism_count() << " mechanisms, " << design.tree.extended_patch_count()
+            << " extended patches), " << design.tree.parameter_count() << " parameters, " << m.patches.size()
+            << " patches, " << m.hinges.size() << " hinges, " << m.slits.size() << " slits\n";
+  bool ok = true;
+  const popup::DegreesOfFreedom dof = popup::degrees_of_freedom(m);
+  std::cout << "degrees of freedom: " << dof.value() << " (" << dof.moving_bodies << " moving bodies, " << dof.joints
+            << " joints)  " << verdict(dof.value() == 1) << "\n";
+  ok = ok && dof.value() == 1;
+
+  popup::MotionOptions sampling;
+  sampling.max_step_mm = 1.0;
+  const popup::Motion motion = popup::sample_motion(m, sampling);
+  const popup::InvariantReport inv = popup::check_invariants(m, motion);
+  std::printf("rigid patches:        error %.2e  %s\n", inv.max_rigidity_error, verdict(inv.max_rigidity_error <= 1e-9));
+  std::printf("hinges shared:        gap %.2e mm  %s\n", inv.max_hinge_gap_mm, verdict(inv.max_hinge_gap_mm <= 1e-6));
+  std::printf("flat end states:      %.2e mm  %s\n", inv.max_flatness_mm, verdict(inv.max_flatness_mm <= 1e-6));
+  std::printf("hinges turn by pi:    error %.2e rad  %s\n", inv.max_hinge_turn_error, verdict(inv.max_hinge_turn_error <= 1e-6));
+  std::printf("V-fold angles:        error %.2e  %s\n", inv.max_vm_angle_error, verdict(inv.max_vm_angle_error <= 1e-9));
+  std::printf("slide lines:          error %.2e  %s\n", inv.max_slide_line_error, verdict(inv.max_slide_line_error <= 1e-9));
+  for (const std::string& f : inv.failures) std::cout << "  " << f << "\n";
+  ok = ok && inv.ok();
+
+  const popup::CollisionReport report = popup::find_collisions(m, collision);
+  std::cout << "collisions (" << report.samples << " states, page "
+            << (collision.ground_collision ? "is an obstacle" : "not an obstacle") << "): "
+            << (report.collision_free ? "none" : std::to_string(report.collisions.size()) + " pairs") << "  "
+            << verdict(report.collision_free) << "\n"
+            << report.describe(m);
+  ok = ok && report.collision_free;
+  std::cout << (ok ? "all checks passed\n" : "some checks FAILED\n");
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (argc < 2) throw UsageError{"no command given"};
+    const std::string command = argv[1];
+    if (command == "-h" || command == "--help" || command == "help") {
+      std::cout << kUsage;
+      return 0;
+    }
+    if (command == "simulate") return simulate_command(argc, argv);
+    if (command == "check") return check_command(argc, argv);
+    throw UsageError{"unknown command '" + command + "'"};
+  } catch (const UsageError& e) {
+    std::cerr << "popup-book: " << e.message << "\n\n" << kUsage;
+    return 2;
+  } catch (const popup::Error& e) {
+    std::cerr << "popup-book: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "popup-book: internal error: " << e.what() << "\n";
+    return 3;
+  }
+}

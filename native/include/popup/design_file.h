@@ -1,0 +1,63 @@
+// The design file: the contract every other part reads (JSON, millimetres,
+// page centre at the origin, x right, y up, z out of the page).
+//
+//   format "popup-book/design", version 1, units "mm"
+//   page {width, height}
+//   patterns {source, target}: {path, bounds [xmin, ymin, xmax, ymax]}
+//   options {ground_collision, ...}: what the design was made with
+//   linkage_tree {nodes [{id, type, parent, linkage, parent_hinge,
+//                 host_patch, slit_patch, reverse, parameters}], pull_tab}
+//   patches [{id, role, node, index, body, glued_to, polygon}]   (derived)
+//   hinges [{id, patches [i, j], line [[x, y], [x, y]], node, index}]
+//   slits [{patch, slide_patch, line}]
+//   motion {t [...], poses [[16 numbers row-major per patch] per t]}
+//   energy {E, Ec, Ea, Ef, collision_free}                      (once solved)
+//
+// The linkage tree is the source of truth: reading rebuilds the patches,
+// hinges and slits from it and refuses a file whose stored geometry does not
+// match, saying what and where.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "popup/mechanism.h"
+#include "popup/motion.h"
+
+namespace popup {
+
+struct PatternReference {
+  std::string path;
+  Eigen::Vector4d bounds = Eigen::Vector4d::Zero();
+};
+
+struct EnergyTerms {
+  double E = 0.0, Ec = 0.0, Ea = 0.0, Ef = 0.0;
+  bool collision_free = false;
+};
+
+struct Design {
+  double page_width_mm = 210.0;
+  double page_height_mm = 210.0;
+  std::optional<PatternReference> source, target;
+  nlohmann::json options = nlohmann::json::object();
+  LinkageTree tree;
+  Mechanism mechanism;
+  Motion motion;  // empty until simulated
+  std::optional<EnergyTerms> energy;
+
+  bool ground_collision() const { return options.value("ground_collision", false); }
+};
+
+// Rebuilds the mechanism from the tree and samples its motion.
+void simulate(Design& design, const MotionOptions& options = {});
+
+nlohmann::json to_json(const Design& design);
+// `origin` names the source in messages (a file name).
+Design design_from_json(const nlohmann::json& json, const std::string& origin = "design");
+Design read_design(const std::string& path);
+void write_design(const Design& design, const std::string& path);
+
+}  // namespace popup

@@ -1,0 +1,200 @@
+#include "popup/collision.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "popup/motion.h"
+
+namespace popup {
+
+std::vector<std::vector<bool>> exempt_body_pairs(const Mechanism& m) {
+  const size_t n = static_cast<size_t>(m.body_count);
+  std::vector<std::vector<bool>> exempt(n, std::vector<bool>(n, false));
+  for (size_t b = 0; b < n; ++b) exempt[b][b] = true;
+  auto mark = [&](int a, int b) {
+    const int ba = m.patches[a].body, bb = m.patches[b].body;
+    exempt[ba][bb] = exempt[bb][ba] = true;
+  };
+  for (const Hinge& h : m.hinges) mark(h.patches[0], h.patches[1]);
+  for (const Slit& s : m.slits) mark(s.patch, s.slide_patch);
+  return exempt;
+}
+
+namespace {
+
+struct Box {
+  Vec3 lo, hi;
+  bool overlaps(const Box& o, double pad) const {
+    return (lo.array() - pad <= o.hi.array()).all() && (o.lo.array() - pad <= hi.array()).all();
+  }
+};
+
+Box box_of(const Vec3* points, size_t n) {
+  Box b{points[0], points[0]};
+  for (size_t i = 1; i < n; ++i) {
+    b.lo = b.lo.cwiseMin(points[i]);
+    b.hi = b.hi.cwiseMax(points[i]);
+  }
+  return b;
+}
+
+using Triangle = std::array<Vec3, 3>;
+
+// Shrinks a triangle towards its incentre so that every edge moves inwards
+// by `by`; returns false when the triangle is too thin to keep.
+bool erode(Triangle& tri, double by) {
+  const double a = (tri[1] - tri[2]).norm(), b = (tri[2] - tri[0]).norm(), c = (tri[0] - tri[1]).norm();
+  const double perimeter = a + b + c;
+  const double area = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).norm();
+  if (perimeter <= 0) return false;
+  const double inradius = 2.0 * area / perimeter;
+  if (inradius <= by) return false;
+  const Vec3 incentre = (a * tri[0] + b * tri[1] + c * tri[2]) / perimeter;
+  const double scale = (inradius - by) / inradius;
+  for (Vec3& v : tri) v = incentre + scale * (v - incentre);
+  return true;
+}
+
+// Segment p->q against a triangle (Moller-Trumbore), interiors only.
+bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Triangle& t) {
+  const Vec3 dir = q - p;
+  const Vec3 e1 = t[1] - t[0], e2 = t[2] - t[0];
+  const Vec3 h = dir.cross(e2);
+  const double det = e1.dot(h);
+  const double scale = e1.norm() * e2.norm() * dir.norm();
+  if (std::abs(det) <= 1e-12 * scale) return false;  // parallel: the coplanar test decides
+  const double inv = 1.0 / det;
+  const Vec3 s = p - t[0];
+  const double u = inv * s.dot(h);
+  if (u <= 0.0 || u >= 1.0) return false;
+  const Vec3 qv = s.cross(e1);
+  const double v = inv * dir.dot(qv);
+  if (v <= 0.0 || u + v >= 1.0) return false;
+  const double along = inv * e2.dot(qv);
+  return along > 0.0 && along < 1.0;
+}
+
+// Two coplanar triangles overlapping with area (separating axis in 2D).
+bool coplanar_overlap(const Triangle& a, const Triangle& b, const Vec3& normal) {
+  // Project onto the plane's two largest axes.
+  int drop = 0;
+  normal.cwiseAbs().maxCoeff(&drop);
+  const int i = (drop + 1) % 3, j = (drop + 2) % 3;
+  auto p2 = [&](const Vec3& v) { return Vec2(v[i], v[j]); };
+  const std::array<Vec2, 3> ta{p2(a[0]), p2(a[1]), p2(a[2])}, tb{p2(b[0]), p2(b[1]), p2(b[2])};
+  for (const auto* tri : {&ta, &tb}) {
+    for (int k = 0; k < 3; ++k) {
+      const Vec2 e = (*tri)[(k + 1) % 3] - (*tri)[k];
+      const Vec2 axis(-e.y(), e.x());
+      double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
+      for (const Vec2& v : ta) amin = std::min(amin, axis.dot(v)), amax = std::max(amax, axis.dot(v));
+      for (const Vec2& v : tb) bmin = std::min(bmin, axis.dot(v)), bmax = std::max(bmax, axis.dot(v));
+      if (amax <= bmin || bmax <= amin) return false;
+    }
+  }
+  return true;
+}
+
+bool triangles_cross(Triangle a, Triangle b, double tolerance) {
+  if (!erode(a, tolerance) || !erode(b, tolerance)) return false;
+  const Vec3 na = (a[1] - a[0]).cross(a[2] - a[0]).normalized();
+  const Vec3 nb = (b[1] - b[0]).cross(b[2] - b[0]).normalized();
+  if (na.cross(nb).norm() < 1e-9 && std::abs(na.dot(b[0] - a[0])) < tolerance)
+    return coplanar_overlap(a, b, na);
+  for (int k = 0; k < 3; ++k) {
+    if (segment_hits_triangle(a[k], a[(k + 1) % 3], b)) return true;
+    if (segment_hits_triangle(b[k], b[(k + 1) % 3], a)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& options) {
+  CollisionReport report;
+  const auto exempt = exempt_body_pairs(m);
+  const size_t n = m.patches.size();
+  std::vector<std::vector<std::array<int, 3>>> triangles(n);
+  for (size_t i = 0; i < n; ++i) triangles[i] = triangulate(m.patches[i].polygon);
+
+  MotionOptions sampling;
+  sampling.min_samples = options.min_samples;
+  sampling.max_step_mm = options.max_step_mm;
+  sampling.max_samples = options.max_samples;
+  const std::vector<double> ts = adaptive_samples(m, sampling);
+  report.samples = static_cast<int>(ts.size());
+
+  std::map<std::pair<int, int>, Collision> found;
+  auto record = [&](int a, int b, double t) {
+    auto [it, inserted] = found.try_emplace({a, b});
+    if (inserted) {
+      it->second.patches[0] = a;
+      it->second.patches[1] = b;
+      it->second.first_t = t;
+    }
+    it->second.last_t = t;
+  };
+
+  std::vector<std::vector<Vec3>> world(n);
+  std::vector<Box> boxes(n);
+  for (size_t s = 1; s + 1 < ts.size(); ++s) {
+    const double t = ts[s];
+    const std::vector<Pose> poses = body_poses(m, t);
+    for (size_t i = 0; i < n; ++i) {
+      const Patch& patch = m.patches[i];
+      world[i].clear();
+      for (const Vec2& v : patch.polygon) world[i].push_back(poses[patch.body] * lift(v));
+      boxes[i] = box_of(world[i].data(), world[i].size());
+      if (options.ground_collision && patch.body != 0 && boxes[i].lo.z() < -options.tolerance_mm)
+        record(static_cast<int>(i), -1, t);
+    }
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t j = i + 1; j < n; ++j) {
+        if (exempt[m.patches[i].body][m.patches[j].body]) continue;
+        if (!boxes[i].overlaps(boxes[j], 0.0)) continue;
+        bool hit = false;
+        for (const auto& ti : triangles[i]) {
+          const Triangle a{world[i][ti[0]], world[i][ti[1]], world[i][ti[2]]};
+          const Box ba = box_of(a.data(), 3);
+          if (!ba.overlaps(boxes[j], 0.0)) continue;
+          for (const auto& tj : triangles[j]) {
+            const Triangle b{world[j][tj[0]], world[j][tj[1]], world[j][tj[2]]};
+            if (!ba.overlaps(box_of(b.data(), 3), 0.0)) continue;
+            if (triangles_cross(a, b, options.tolerance_mm)) {
+              hit = true;
+              break;
+            }
+          }
+          if (hit) break;
+        }
+        if (hit) record(static_cast<int>(i), static_cast<int>(j), t);
+      }
+    }
+  }
+  for (const auto& entry : found) report.collisions.push_back(entry.second);
+  std::sort(report.collisions.begin(), report.collisions.end(),
+            [](const Collision& a, const Collision& b) { return a.first_t < b.first_t; });
+  report.collision_free = report.collisions.empty();
+  return report;
+}
+
+std::string CollisionReport::describe(const Mechanism& m) const {
+  std::ostringstream out;
+  auto name = [&](int p) {
+    if (p < 0) return std::string("the page");
+    const Patch& patch = m.patches[p];
+    std::string s = "patch " + std::to_string(p) + " (" + to_string(patch.role);
+    if (patch.node >= 0) s += ", node " + std::to_string(patch.node);
+    if (patch.index > 0) s += ", T" + std::to_string(patch.index);
+    return s + ")";
+  };
+  for (const Collision& c : collisions)
+    out << name(c.patches[0]) << " passes through " << name(c.patches[1]) << " for t in [" << c.first_t << ", "
+        << c.last_t << "]\n";
+  return out.str();
+}
+
+}  // namespace popup

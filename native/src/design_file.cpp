@@ -1,0 +1,365 @@
+#include "popup/design_file.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "popup/error.h"
+
+namespace popup {
+
+using nlohmann::json;
+
+void simulate(Design& design, const MotionOptions& options) {
+  design.mechanism = build_mechanism(design.tree);
+  design.motion = sample_motion(design.mechanism, options);
+}
+
+namespace {
+
+json point(const Vec2& p) { return json::array({p.x(), p.y()}); }
+
+json node_to_json(const LinkageNode& node) {
+  json j{{"id", node.id},
+         {"type", to_string(node.type)},
+         {"parent", node.parent < 0 ? json(nullptr) : json(node.parent)},
+         {"linkage", to_string(node.linkage)},
+         {"parameters", node.parameters}};
+  if (node.is_hinge_linked()) j["parent_hinge"] = node.parent_hinge;
+  if (node.linkage != LinkageKind::Root) j["host_patch"] = node.host_patch;
+  if (node.type == NodeType::SM) j["slit_patch"] = node.slit_patch;
+  if (node.type == NodeType::VM && node.linkage != LinkageKind::Root) j["reverse"] = node.reverse;
+  return j;
+}
+
+// Reading with the place in the file in every message.
+class Reader {
+ public:
+  explicit Reader(std::string origin) : origin_(std::move(origin)) {}
+
+  [[noreturn]] void fail(const std::string& where, const std::string& what) const {
+    throw Error(origin_ + ": " + where + ": " + what);
+  }
+  const json& member(const json& object, const std::string& where, const char* key) const {
+    if (!object.is_object()) fail(where, "expected an object");
+    auto it = object.find(key);
+    if (it == object.end()) fail(where, std::string("missing \"") + key + "\"");
+    return *it;
+  }
+  double number(const json& j, const std::string& where) const {
+    if (!j.is_number()) fail(where, "expected a number");
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) fail(where, "expected a finite number");
+    return v;
+  }
+  int integer(const json& j, const std::string& where) const {
+    if (!j.is_number_integer()) fail(where, "expected a whole number");
+    return j.get<int>();
+  }
+  std::string text(const json& j, const std::string& where) const {
+    if (!j.is_string()) fail(where, "expected a string");
+    return j.get<std::string>();
+  }
+  const json& array(const json& j, const std::string& where) const {
+    if (!j.is_array()) fail(where, "expected an array");
+    return j;
+  }
+  Vec2 vec2(const json& j, const std::string& where) const {
+    if (!j.is_array() || j.size() != 2) fail(where, "expected a point [x, y]");
+    return {number(j[0], where + "[0]"), number(j[1], where + "[1]")};
+  }
+  const std::string& origin() const { return origin_; }
+
+ private:
+  std::string origin_;
+};
+
+std::string at(const std::string& base, size_t i) { return base + "[" + std::to_string(i) + "]"; }
+
+LinkageTree read_tree(const Reader& r, const json& j) {
+  LinkageTree tree;
+  const json& nodes = r.array(r.member(j, "linkage_tree", "nodes"), "linkage_tree.nodes");
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const std::string where = at("linkage_tree.nodes", i);
+    const json& n = nodes[i];
+    LinkageNode node;
+    node.id = r.integer(r.member(n, where, "id"), where + ".id");
+    if (node.id != static_cast<int>(i)) r.fail(where + ".id", "node ids must be 0, 1, 2, ... in order");
+    try {
+      node.type = node_type_from_string(r.text(r.member(n, where, "type"), where + ".type"));
+      node.linkage = linkage_kind_from_string(r.text(r.member(n, where, "linkage"), where + ".linkage"));
+    } catch (const Error& e) {
+      if (std::string(e.what()).rfind(r.origin(), 0) == 0) throw;
+      r.fail(where, e.what());
+    }
+    const json& parent = r.member(n, where, "parent");
+    node.parent = parent.is_null() ? -1 : r.integer(parent, where + ".parent");
+    if (n.contains("parent_hinge")) node.parent_hinge = r.integer(n["parent_hinge"], where + ".parent_hinge");
+    if (n.contains("host_patch")) node.host_patch = r.integer(n["host_patch"], where + ".host_patch");
+    if (n.contains("slit_patch")) node.slit_patch = r.integer(n["slit_patch"], where + ".slit_patch");
+    if (n.contains("reverse")) {
+      if (!n["reverse"].is_boolean()) r.fail(where + ".reverse", "expected true or false");
+      node.reverse = n["reverse"].get<bool>();
+    }
+    const json& params = r.array(r.member(n, where, "parameters"), where + ".parameters");
+    for (size_t k = 0; k < params.size(); ++k) node.parameters.push_back(r.number(params[k], at(where + ".parameters", k)));
+    tree.nodes.push_back(std::move(node));
+  }
+  if (j.contains("pull_tab")) {
+    const json& t = j["pull_tab"];
+    const std::string where = "linkage_tree.pull_tab";
+    if (!t.is_object()) r.fail(where, "expected an object");
+    if (t.contains("enabled")) {
+      if (!t["enabled"].is_boolean()) r.fail(where + ".enabled", "expected true or false");
+      tree.pull_tab.enabled = t["enabled"].get<bool>();
+    }
+    if (t.contains("throw")) tree.pull_tab.throw_mm = r.number(t["throw"], where + ".throw");
+    if (t.contains("width")) tree.pull_tab.width_mm = r.number(t["width"], where + ".width");
+    if (t.contains("handle")) tree.pull_tab.handle_mm = r.number(t["handle"], where + ".handle");
+  }
+  return tree;
+}
+
+void check_patches(const Reader& r, const json& patches, const Mechanism& m) {
+  r.array(patches, "patches");
+  if (patches.size() != m.patches.size())
+    r.fail("patches", "holds " + std::to_string(patches.size()) + " patches; the linkage tree builds " +
+                          std::to_string(m.patches.size()) + " (run popup-book simulate to recompute)");
+  for (size_t i = 0; i < patches.size(); ++i) {
+    const std::string where = at("patches", i);
+    const Patch& built = m.patches[i];
+    if (r.integer(r.member(patches[i], where, "id"), where + ".id") != built.id) r.fail(where + ".id", "patch ids must be 0, 1, 2, ... in order");
+    PatchRole role;
+    try {
+      role = patch_role_from_string(r.text(r.member(patches[i], where, "role"), where + ".role"));
+    } catch (const Error& e) {
+      r.fail(where + ".role", e.what());
+    }
+    if (role != built.role) r.fail(where + ".role", std::string("is not what the linkage tree builds (") + to_string(built.role) + ")");
+    const json& polygon = r.array(r.member(patches[i], where, "polygon"), where + ".polygon");
+    if (polygon.size() != built.polygon.size())
+      r.fail(where + ".polygon", "has " + std::to_string(polygon.size()) + " vertices; the linkage tree builds " +
+                                     std::to_string(built.polygon.size()));
+    for (size_t k = 0; k < polygon.size(); ++k) {
+      const Vec2 v = r.vec2(polygon[k], at(where + ".polygon", k));
+      if ((v - built.polygon[k]).norm() > 1e-6)
+        r.fail(at(where + ".polygon", k), "does not match the linkage tree's parameters (run popup-book simulate)");
+    }
+  }
+}
+
+void check_joints(const Reader& r, const json& j, const Mechanism& m) {
+  if (j.contains("hinges")) {
+    const json& hinges = r.array(j["hinges"], "hinges");
+    if (hinges.size() != m.hinges.size())
+      r.fail("hinges", "holds " + std::to_string(hinges.size()) + " hinges; the linkage tree builds " +
+                           std::to_string(m.hinges.size()));
+    for (size_t i = 0; i < hinges.size(); ++i) {
+      const std::string where = at("hinges", i);
+      const json& pair = r.array(r.member(hinges[i], where, "patches"), where + ".patches");
+      if (pair.size() != 2 || r.integer(pair[0], where + ".patches[0]") != m.hinges[i].patches[0] ||
+          r.integer(pair[1], where + ".patches[1]") != m.hinges[i].patches[1])
+        r.fail(where + ".patches", "does not match the linkage tree");
+      const json& line = r.array(r.member(hinges[i], where, "line"), where + ".line");
+      if (line.size() != 2) r.fail(where + ".line", "expected two points");
+      for (size_t k = 0; k < 2; ++k)
+        if ((r.vec2(line[k], at(where + ".line", k)) - m.hinges[i].line[k]).norm() > 1e-6)
+          r.fail(at(where + ".line", k), "does not match the linkage tree");
+    }
+  }
+  if (j.contains("slits")) {
+    const json& slits = r.array(j["slits"], "slits");
+    if (slits.size() != m.slits.size())
+      r.fail("slits", "holds " + std::to_string(slits.size()) + " slits; the linkage tree builds " +
+                          std::to_string(m.slits.size()));
+    for (size_t i = 0; i < slits.size(); ++i) {
+      const std::string where = at("slits", i);
+      if (r.integer(r.member(slits[i], where, "patch"), where + ".patch") != m.slits[i].patch ||
+          r.integer(r.member(slits[i], where, "slide_patch"), where + ".slide_patch") != m.slits[i].slide_patch)
+        r.fail(where, "does not match the linkage tree");
+      const json& line = r.array(r.member(slits[i], where, "line"), where + ".line");
+      if (line.size() != 2) r.fail(where + ".line", "expected two points");
+      for (size_t k = 0; k < 2; ++k) r.vec2(line[k], at(where + ".line", k));
+    }
+  }
+}
+
+Motion read_motion(const Reader& r, const json& j, size_t patch_count) {
+  Motion motion;
+  const json& ts = r.array(r.member(j, "motion", "t"), "motion.t");
+  const json& poses = r.array(r.member(j, "motion", "poses"), "motion.poses");
+  if (ts.size() < 64) r.fail("motion.t", "needs at least 64 samples, has " + std::to_string(ts.size()));
+  if (poses.size() != ts.size())
+    r.fail("motion.poses", "has " + std::to_string(poses.size()) + " entries for " + std::to_string(ts.size()) + " values of t");
+  for (size_t s = 0; s < ts.size(); ++s) {
+    const double t = r.number(ts[s], at("motion.t", s));
+    if ((s == 0 && t != 0.0) || (s + 1 == ts.size() && t != 1.0) || (s > 0 && t <= motion.t.back()))
+      r.fail(at("motion.t", s), "t must increase from exactly 0 to exactly 1");
+    motion.t.push_back(t);
+    const std::string where = at("motion.poses", s);
+    const json& row = r.array(poses[s], where);
+    if (row.size() != patch_count)
+      r.fail(where, "has " + std::to_string(row.size()) + " poses for " + std::to_string(patch_count) + " patches");
+    std::vector<Pose> posed;
+    for (size_t p = 0; p < row.size(); ++p) {
+      const std::string pw = at(where, p);
+      const json& m = r.array(row[p], pw);
+      if (m.size() != 16) r.fail(pw, "expected the 16 numbers of a row-major 4x4 transform");
+      Eigen::Matrix4d matrix;
+      for (int k = 0; k < 16; ++k) matrix(k / 4, k % 4) = r.number(m[k], at(pw, k));
+      const Eigen::Matrix3d rot = matrix.topLeftCorner<3, 3>();
+      if ((rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm() > 1e-6 || rot.determinant() < 0 ||
+          (matrix.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
+        r.fail(pw, "is not a rigid transform");
+      Pose pose = Pose::Identity();
+      pose.matrix() = matrix;
+      posed.push_back(pose);
+    }
+    motion.poses.push_back(std::move(posed));
+  }
+  return motion;
+}
+
+}  // namespace
+
+json to_json(const Design& d) {
+  json j;
+  j["format"] = "popup-book/design";
+  j["version"] = 1;
+  j["units"] = "mm";
+  j["page"] = {{"width", d.page_width_mm}, {"height", d.page_height_mm}};
+  json patterns = json::object();
+  for (const auto& [name, ref] : {std::pair{"source", &d.source}, std::pair{"target", &d.target}})
+    if (*ref) patterns[name] = {{"path", (*ref)->path}, {"bounds", {(*ref)->bounds[0], (*ref)->bounds[1], (*ref)->bounds[2], (*ref)->bounds[3]}}};
+  j["patterns"] = patterns;
+  j["options"] = d.options;
+  j["options"]["ground_collision"] = d.ground_collision();
+  json nodes = json::array();
+  for (const LinkageNode& node : d.tree.nodes) nodes.push_back(node_to_json(node));
+  const PullTabOptions& tab = d.tree.pull_tab;
+  j["linkage_tree"] = {{"nodes", nodes},
+                       {"parameter_count", d.tree.parameter_count()},
+                       {"pull_tab", {{"enabled", tab.enabled}, {"throw", tab.throw_mm}, {"width", tab.width_mm}, {"handle", tab.handle_mm}}}};
+  json patches = json::array();
+  for (const Patch& p : d.mechanism.patches) {
+    json polygon = json::array();
+    for (const Vec2& v : p.polygon) polygon.push_back(point(v));
+    patches.push_back({{"id", p.id},
+                       {"role", to_string(p.role)},
+                       {"node", p.node < 0 ? json(nullptr) : json(p.node)},
+                       {"index", p.index},
+                       {"body", p.body},
+                       {"glued_to", p.glued_to < 0 ? json(nullptr) : json(p.glued_to)},
+                       {"polygon", polygon}});
+  }
+  j["patches"] = patches;
+  json hinges = json::array();
+  for (const Hinge& h : d.mechanism.hinges)
+    hinges.push_back({{"id", h.id},
+                      {"patches", {h.patches[0], h.patches[1]}},
+                      {"line", {point(h.line[0]), point(h.line[1])}},
+                      {"node", h.node < 0 ? json(nullptr) : json(h.node)},
+                      {"index", h.index}});
+  j["hinges"] = hinges;
+  json slits = json::array();
+  for (const Slit& s : d.mechanism.slits)
+    slits.push_back({{"patch", s.patch}, {"slide_patch", s.slide_patch}, {"line", {point(s.line[0]), point(s.line[1])}}});
+  j["slits"] = slits;
+  if (!d.motion.t.empty()) {
+    json poses = json::array();
+    for (const auto& sample : d.motion.poses) {
+      json row = json::array();
+      for (const Pose& pose : sample) {
+        json m = json::array();
+        for (int k = 0; k < 16; ++k) m.push_back(pose.matrix()(k / 4, k % 4));
+        row.push_back(m);
+      }
+      poses.push_back(row);
+    }
+    j["motion"] = {{"t", d.motion.t}, {"poses", poses}};
+  }
+  if (d.energy)
+    j["energy"] = {{"E", d.energy->E}, {"Ec", d.energy->Ec}, {"Ea", d.energy->Ea}, {"Ef", d.energy->Ef}, {"collision_free", d.energy->collision_free}};
+  return j;
+}
+
+Design design_from_json(const json& j, const std::string& origin) {
+  const Reader r(origin);
+  if (!j.is_object()) r.fail("top level", "expected a JSON object");
+  if (r.text(r.member(j, "top level", "format"), "format") != "popup-book/design")
+    r.fail("format", "is not \"popup-book/design\": this is not a popup-book design file");
+  const int version = r.integer(r.member(j, "top level", "version"), "version");
+  if (version != 1)
+    r.fail("version", "is " + std::to_string(version) + "; this popup-book reads version 1" +
+                          (version > 1 ? " (the file was written by a newer popup-book)" : ""));
+  if (r.text(r.member(j, "top level", "units"), "units") != "mm") r.fail("units", "must be \"mm\"");
+  Design d;
+  const json& page = r.member(j, "top level", "page");
+  d.page_width_mm = r.number(r.member(page, "page", "width"), "page.width");
+  d.page_height_mm = r.number(r.member(page, "page", "height"), "page.height");
+  if (d.page_width_mm <= 0 || d.page_height_mm <= 0) r.fail("page", "width and height must be positive");
+  if (j.contains("patterns")) {
+    const json& patterns = j["patterns"];
+    if (!patterns.is_object()) r.fail("patterns", "expected an object");
+    for (const auto& [name, ref] : {std::pair{"source", &d.source}, std::pair{"target", &d.target}}) {
+      if (!patterns.contains(name)) continue;
+      const std::string where = std::string("patterns.") + name;
+      PatternReference p;
+      p.path = r.text(r.member(patterns[name], where, "path"), where + ".path");
+      const json& b = r.array(r.member(patterns[name], where, "bounds"), where + ".bounds");
+      if (b.size() != 4) r.fail(where + ".bounds", "expected [xmin, ymin, xmax, ymax]");
+      for (int k = 0; k < 4; ++k) p.bounds[k] = r.number(b[k], at(where + ".bounds", static_cast<size_t>(k)));
+      if (p.bounds[0] >= p.bounds[2] || p.bounds[1] >= p.bounds[3]) r.fail(where + ".bounds", "needs xmin < xmax and ymin < ymax");
+      *ref = p;
+    }
+  }
+  if (j.contains("options")) {
+    if (!j["options"].is_object()) r.fail("options", "expected an object");
+    d.options = j["options"];
+    if (d.options.contains("ground_collision") && !d.options["ground_collision"].is_boolean())
+      r.fail("options.ground_collision", "expected true or false");
+  }
+  d.tree = read_tree(r, r.member(j, "top level", "linkage_tree"));
+  try {
+    d.mechanism = build_mechanism(d.tree);
+  } catch (const Error& e) {
+    r.fail("linkage_tree", e.what());
+  }
+  if (j.contains("patches")) check_patches(r, j["patches"], d.mechanism);
+  check_joints(r, j, d.mechanism);
+  if (j.contains("motion")) d.motion = read_motion(r, j["motion"], d.mechanism.patches.size());
+  if (j.contains("energy")) {
+    const json& e = j["energy"];
+    EnergyTerms terms;
+    terms.E = r.number(r.member(e, "energy", "E"), "energy.E");
+    terms.Ec = r.number(r.member(e, "energy", "Ec"), "energy.Ec");
+    terms.Ea = r.number(r.member(e, "energy", "Ea"), "energy.Ea");
+    terms.Ef = r.number(r.member(e, "energy", "Ef"), "energy.Ef");
+    const json& free = r.member(e, "energy", "collision_free");
+    if (!free.is_boolean()) r.fail("energy.collision_free", "expected true or false");
+    terms.collision_free = free.get<bool>();
+    d.energy = terms;
+  }
+  return d;
+}
+
+Design read_design(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("cannot read design file '" + path + "': no such file or not readable");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  return design_from_json(j, path);
+}
+
+void write_design(const Design& design, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw Error("cannot write design file '" + path + "'");
+  out << to_json(design).dump(1) << "\n";
+  if (!out) throw Error("writing design file '" + path + "' failed (disk full?)");
+}
+
+}  // namespace popup
