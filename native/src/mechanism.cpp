@@ -401,6 +401,9 @@ class Builder {
     for (const Vec2& q : {a, b, Vec2(0.5 * (a + b))})
       if (!inside_or_on(m_.patches[hinge_patch].polygon, q, 1e-6))
         fail(node, "its hinge does not lie on its host patch T" + std::to_string(sm.host_patch));
+    slider.hinge_start = s0;
+    slider.hinge_end = s1;
+    slider.length = length;
     slider.body = m_.body_count++;
     const Polygon2 rectangle{a, b, b + length * slider.towards_slit, a + length * slider.towards_slit};
     slider.patch = add_patch(PatchRole::Slide, node, 0, rectangle, slider.body, -1);
@@ -410,9 +413,7 @@ class Builder {
     slit.slide_patch = slider.patch;
     m_.slits.push_back(slit);  // its extent follows from the motion
     m_.sliders.push_back(slider);
-    slider_hinge_span_.push_back({s0, s1});
   }
-  std::vector<std::array<double, 2>> slider_hinge_span_;
 
   void build_pull_tab() {
     const FourBar& root = m_.four_bars[m_.root_bar];
@@ -497,20 +498,18 @@ class Builder {
   // side, with its hinge on one side and its far edge on the other.
   void slide_sample(size_t s, const std::vector<Pose>& poses, std::array<double, 2>& extent) {
     const Slider& slider = m_.sliders[s];
-    const Patch& patch = m_.patches[slider.patch];
     const Pose to_slide = poses[slider.body].inverse() * poses[slider.slit_body];
     const Vec3 a = to_slide * lift(slider.slit_line.at(0.0));
     const Vec3 b = to_slide * lift(slider.slit_line.at(1.0));
     const Line2& hl = slider.hinge_line;
-    const double s0 = slider_hinge_span_[s][0], s1 = slider_hinge_span_[s][1];
-    const double length = (patch.polygon[0] - patch.polygon[3]).norm();
+    const double length = slider.length;
     auto local = [&](const Vec3& q) {
       const Vec2 q2(q.x(), q.y());
       return Vec2(hl.position(q2), slider.towards_slit.dot(q2 - hl.point));
     };
     const Vec2 la = local(a), lb = local(b);
     if (std::abs(lb.x() - la.x()) < 1e-12) fail(slider.node, "its slit turned across its slide patch");
-    for (double x : {s0, s1}) {
+    for (double x : {slider.hinge_start, slider.hinge_end}) {
       const double f = (x - la.x()) / (lb.x() - la.x());
       const double y = la.y() + f * (lb.y() - la.y());
       if (y < options_.min_edge_mm || y > length - options_.min_edge_mm)

@@ -45,6 +45,8 @@ struct Slider {
   int hinge_body = 0;
   int slit_body = 0;
   Line2 hinge_line;        // direction along the hinge; point is its origin
+  double hinge_start = 0.0, hinge_end = 0.0;  // positions along hinge_line
+  double length = 0.0;     // from the hinge to the far edge
   Vec2 towards_slit = Vec2::UnitY();  // in-plane unit vector, hinge to slit, at t = 0
   Line2 slit_line;
 };

@@ -1,0 +1,115 @@
+// Validity of a parameter vector before any simulation: each rule refuses a
+// design that breaks it, with a message naming the node and the rule.
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "popup/error.h"
+#include "popup/mechanism.h"
+#include "support.h"
+
+namespace popup {
+namespace {
+
+// Builds `name` after `edit`, expecting a refusal that mentions `fragment`.
+void expect_invalid(const std::string& name, const std::function<void(LinkageTree&)>& edit,
+                    const std::string& fragment) {
+  LinkageTree tree = testing::example(name).tree;
+  edit(tree);
+  try {
+    build_mechanism(tree);
+    FAIL() << name << ": accepted a design that should fail with: " << fragment;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(Validity, ExamplesAreValid) {
+  for (const std::string& name : testing::example_names()) EXPECT_NO_THROW(build_mechanism(testing::example(name).tree)) << name;
+}
+
+TEST(Validity, DegeneratePatches) {
+  expect_invalid("pm_root", [](LinkageTree& t) { t.nodes[0].parameters[2] = 0.0; }, "0 < d2 < d3");
+  expect_invalid("pm_root", [](LinkageTree& t) { t.nodes[0].parameters[3] = t.nodes[0].parameters[2]; }, "0 < d2 < d3");
+  expect_invalid("pm_root", [](LinkageTree& t) { std::swap(t.nodes[0].parameters[4], t.nodes[0].parameters[5]); },
+                 "hinge h1 must end");
+  expect_invalid("vm_root", [](LinkageTree& t) { t.nodes[0].parameters[5] = -1.0; }, "radius >= 0");
+  expect_invalid("vm_root", [](LinkageTree& t) { t.nodes[0].parameters[7] = 99.8; }, "hinge h2 must end");
+  // A bow-tie extended patch.
+  expect_invalid("ep_on_pm",
+                 [](LinkageTree& t) {
+                   auto& p = t.nodes[1].parameters;
+                   std::swap(p[0], p[2]);
+                   std::swap(p[1], p[3]);
+                 },
+                 "degenerate or self-intersecting");
+}
+
+TEST(Validity, VFoldAngleRules) {
+  // beta and alpha turning opposite ways would break angle(h1,h2) = angle(h3,h4).
+  expect_invalid("vm_root", [](LinkageTree& t) { t.nodes[0].parameters[4] = -50.0; }, "of one sign");
+  expect_invalid("vm_root", [](LinkageTree& t) { t.nodes[0].parameters[4] = 160.0; }, "under 179");
+  expect_invalid("vm_on_pm_inner", [](LinkageTree& t) { t.nodes[1].parameters[1] = -15.0; }, "positive beta and alpha");
+}
+
+TEST(Validity, HingeLinkageRules) {
+  expect_invalid("pm_on_pm_inner", [](LinkageTree& t) { t.nodes[1].parent_hinge = 2; t.nodes[1].host_patch = 2; },
+                 "starts folded");
+  expect_invalid("pm_on_pm_opposite", [](LinkageTree& t) { t.nodes[1].parent_hinge = 1; t.nodes[1].host_patch = 1; },
+                 "starts straight");
+  expect_invalid("pm_on_pm_inner", [](LinkageTree& t) { t.nodes[1].host_patch = 3; }, "is not at the parent's hinge");
+  // The child's h1 slid off the end of the parent's hinge: nothing to glue it to.
+  expect_invalid("pm_on_pm_inner",
+                 [](LinkageTree& t) {
+                   for (size_t k = 2; k < 10; ++k) t.nodes[1].parameters[k] += 100.0;
+                 },
+                 "to be glued there");
+}
+
+TEST(Validity, ExtendedPatchRules) {
+  // Pushed across the ground's hinge h1 (the line y = -40).
+  expect_invalid("ep_on_pm",
+                 [](LinkageTree& t) {
+                   auto& p = t.nodes[1].parameters;
+                   for (size_t k = 1; k < p.size(); k += 2) p[k] -= 30.0;
+                 },
+                 "crosses a hinge line");
+  // Moved sideways off its host: not glued to anything.
+  expect_invalid("ep_on_pm",
+                 [](LinkageTree& t) {
+                   auto& p = t.nodes[1].parameters;
+                   for (size_t k = 0; k < p.size(); k += 2) p[k] += 60.0;
+                 },
+                 "overlaps its host");
+}
+
+TEST(Validity, SlideMechanismRules) {
+  // Too short to reach through its slit all the way (the slit moves up to 40 mm away).
+  expect_invalid("sm_on_pm", [](LinkageTree& t) { t.nodes[1].parameters[4] = 30.0; }, "does not stay through its slit");
+  // Slit line beyond the coupler's far hinge.
+  expect_invalid("sm_on_pm", [](LinkageTree& t) { t.nodes[1].parameters[1] = 95.0; t.nodes[1].parameters[4] = 120.0; },
+                 "does not fit on T3");
+  // Hinge off the ground patch.
+  expect_invalid("sm_on_pm", [](LinkageTree& t) { t.nodes[1].parameters[0] = 55.0; }, "does not lie on its host");
+  expect_invalid("sm_on_pm", [](LinkageTree& t) { t.nodes[1].parameters[1] = t.nodes[1].parameters[0]; },
+                 "lies on its hinge line");
+  expect_invalid("sm_on_vm", [](LinkageTree& t) { t.nodes[1].parameters[1] = t.nodes[1].parameters[0]; },
+                 "within 1..89 degrees");
+  expect_invalid("sm_on_vm", [](LinkageTree& t) { t.nodes[1].parameters[4] = 25.0; }, "does not stay through its slit");
+}
+
+TEST(Validity, SlitIsAsLongAsTheSlidePatchNeeds) {
+  for (const char* name : {"sm_on_pm", "sm_on_vm", "figure9"}) {
+    const Mechanism m = build_mechanism(testing::example(name).tree);
+    ASSERT_FALSE(m.slits.empty()) << name;
+    for (const Slit& slit : m.slits) {
+      const Patch& slide = m.patches[slit.slide_patch];
+      const double width = (slide.polygon[1] - slide.polygon[0]).norm();
+      const double length = (slit.line[1] - slit.line[0]).norm();
+      EXPECT_GE(length, width) << name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace popup
