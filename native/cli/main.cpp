@@ -26,10 +26,10 @@ constexpr const char* kUsage =
 constexpr const char* kSimulateUsage =
     "usage: popup-book simulate DESIGN.json -o OUT.json [--samples N] [--max-step MM]\n"
     "\n"
-    "Rebuilds the patches, hinges and slits from the design's linkage tree and\n"
-    "writes the design with its motion: at least N states (default 64, at least\n"
-    "64), more where some vertex would move over MM millimetres (default 1)\n"
-    "between neighbouring states.\n";
+    "Rebuilds the patches, hinges and slits from the design's linkage tree\n"
+    "(whatever geometry the file holds) and writes the design with its motion:\n"
+    "at least N states (default 64, at least 64), more where some vertex would\n"
+    "move over MM millimetres (default 1) between neighbouring states.\n";
 
 constexpr const char* kCheckUsage =
     "usage: popup-book check DESIGN.json [--ground-collision on|off] [--max-step MM]\n"
@@ -97,7 +97,7 @@ int simulate_command(int argc, char** argv) {
   popup::MotionOptions options;
   if (args.flags.count("--samples")) options.min_samples = whole_number("--samples", args.flags.at("--samples"), 64, 100000);
   if (args.flags.count("--max-step")) options.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
-  popup::Design design = popup::read_design(args.positional[0]);
+  popup::Design design = popup::read_design(args.positional[0], popup::Derived::Recompute);
   popup::simulate(design, options);
   popup::write_design(design, out);
   std::cout << "wrote " << out << ": " << design.mechanism.patches.size() << " patches, "

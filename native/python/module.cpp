@@ -16,20 +16,20 @@ using nlohmann::json;
 
 namespace {
 
-popup::Design parse(const std::string& design_json) {
+popup::Design parse(const std::string& design_json, popup::Derived derived = popup::Derived::Verify) {
   json j;
   try {
     j = json::parse(design_json);
   } catch (const json::parse_error& e) {
     throw popup::Error(std::string("design: not valid JSON (") + e.what() + ")");
   }
-  return popup::design_from_json(j, "design");
+  return popup::design_from_json(j, "design", derived);
 }
 
 std::string simulate(const std::string& design_json, int samples, double max_step_mm) {
   if (samples < 64) throw popup::Error("samples must be at least 64");
   if (!(max_step_mm > 0)) throw popup::Error("max_step_mm must be positive");
-  popup::Design design = parse(design_json);
+  popup::Design design = parse(design_json, popup::Derived::Recompute);
   popup::MotionOptions options;
   options.min_samples = samples;
   options.max_step_mm = max_step_mm;

@@ -184,7 +184,8 @@ void check_joints(const Reader& r, const json& j, const Mechanism& m) {
   }
 }
 
-Motion read_motion(const Reader& r, const json& j, size_t patch_count) {
+Motion read_motion(const Reader& r, const json& j, const Mechanism& mechanism) {
+  const size_t patch_count = mechanism.patches.size();
   Motion motion;
   const json& ts = r.array(r.member(j, "motion", "t"), "motion.t");
   const json& poses = r.array(r.member(j, "motion", "poses"), "motion.poses");
@@ -215,6 +216,12 @@ Motion read_motion(const Reader& r, const json& j, size_t patch_count) {
       pose.matrix() = matrix;
       posed.push_back(pose);
     }
+    // A stored motion must be the tree's own: the add-on bakes it as it is.
+    const std::vector<Pose> expected = patch_poses(mechanism, t);
+    for (size_t p = 0; p < posed.size(); ++p)
+      if ((posed[p].matrix() - expected[p].matrix()).cwiseAbs().maxCoeff() > 1e-6)
+        r.fail(at(where, p), "is not the pose the linkage tree gives at t = " + std::to_string(t) +
+                                 " (run popup-book simulate)");
     motion.poses.push_back(std::move(posed));
   }
   return motion;
@@ -283,7 +290,7 @@ json to_json(const Design& d) {
   return j;
 }
 
-Design design_from_json(const json& j, const std::string& origin) {
+Design design_from_json(const json& j, const std::string& origin, Derived derived) {
   const Reader r(origin);
   if (!j.is_object()) r.fail("top level", "expected a JSON object");
   if (r.text(r.member(j, "top level", "format"), "format") != "popup-book/design")
@@ -325,9 +332,11 @@ Design design_from_json(const json& j, const std::string& origin) {
   } catch (const Error& e) {
     r.fail("linkage_tree", e.what());
   }
-  if (j.contains("patches")) check_patches(r, j["patches"], d.mechanism);
-  check_joints(r, j, d.mechanism);
-  if (j.contains("motion")) d.motion = read_motion(r, j["motion"], d.mechanism.patches.size());
+  if (derived == Derived::Verify) {
+    if (j.contains("patches")) check_patches(r, j["patches"], d.mechanism);
+    check_joints(r, j, d.mechanism);
+    if (j.contains("motion")) d.motion = read_motion(r, j["motion"], d.mechanism);
+  }
   if (j.contains("energy")) {
     const json& e = j["energy"];
     EnergyTerms terms;
@@ -343,7 +352,7 @@ Design design_from_json(const json& j, const std::string& origin) {
   return d;
 }
 
-Design read_design(const std::string& path) {
+Design read_design(const std::string& path, Derived derived) {
   std::ifstream in(path);
   if (!in) throw Error("cannot read design file '" + path + "': no such file or not readable");
   json j;
@@ -352,7 +361,7 @@ Design read_design(const std::string& path) {
   } catch (const json::parse_error& e) {
     throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
-  return design_from_json(j, path);
+  return design_from_json(j, path, derived);
 }
 
 void write_design(const Design& design, const std::string& path) {

@@ -115,6 +115,9 @@ TEST(DesignFile, BadFilesAreRefusedSayingWhere) {
   j["motion"]["poses"][5][2][0] = 2.0;
   expect_refused(j, "motion.poses[5][2]: is not a rigid transform");
   j = good;
+  j["motion"]["poses"][40][2][3] = j["motion"]["poses"][40][2][3].get<double>() + 5.0;  // rigid, but off its hinges
+  expect_refused(j, "motion.poses[40][2]: is not the pose the linkage tree gives");
+  j = good;
   j["motion"]["poses"][5].erase(0);
   expect_refused(j, "motion.poses[5]: has");
   j = good;

@@ -15,7 +15,7 @@
 //
 // The linkage tree is the source of truth: reading rebuilds the patches,
 // hinges and slits from it and refuses a file whose stored geometry does not
-// match, saying what and where.
+// match, saying what and where (unless told the caller recomputes them).
 #pragma once
 
 #include <optional>
@@ -55,9 +55,16 @@ struct Design {
 void simulate(Design& design, const MotionOptions& options = {});
 
 nlohmann::json to_json(const Design& design);
+// What reading does with the stored patches, hinges, slits and motion.
+enum class Derived {
+  Verify,    // check them against the linkage tree and keep the motion
+  Recompute  // ignore them: the caller rebuilds them (popup-book simulate)
+};
+
 // `origin` names the source in messages (a file name).
-Design design_from_json(const nlohmann::json& json, const std::string& origin = "design");
-Design read_design(const std::string& path);
+Design design_from_json(const nlohmann::json& json, const std::string& origin = "design",
+                        Derived derived = Derived::Verify);
+Design read_design(const std::string& path, Derived derived = Derived::Verify);
 void write_design(const Design& design, const std::string& path);
 
 }  // namespace popup

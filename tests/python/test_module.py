@@ -1,0 +1,235 @@
+"""The Python module _popup_native: designs as JSON text, checks, patterns."""
+import json
+import re
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from conftest import (COUPLER_CROSSING, EXAMPLE_IDS, EXAMPLES, FIGURE9, UNDER_PAGE, load, poses, shoelace,
+                      write_png_rgba)
+
+# Parameters of each node type in full; a hinged child stores 2 fewer (the
+# shared line is stored once). EPs: 2 per vertex, as many as given.
+FULL_PARAMETERS = {"PM": 12, "VM": 13, "SM": 5}
+HINGE_LINKAGES = {"inner", "opposite", "supplemental"}
+
+
+@pytest.fixture(scope="module")
+def simulated(native):
+    """Every example read and simulated by the module: {name: design dict}."""
+    return {p.stem: json.loads(native.simulate(native.read_design(str(p)))) for p in EXAMPLES}
+
+
+@pytest.fixture(scope="module")
+def checked(native, simulated):
+    """check() of every simulated example, once: {name: report dict}."""
+    return {name: json.loads(native.check(json.dumps(d))) for name, d in simulated.items()}
+
+
+# --- read, simulate, validate ---------------------------------------------------
+
+@pytest.mark.parametrize("name", EXAMPLE_IDS)
+def test_read_design_rebuilds_geometry(native, name):
+    d = json.loads(native.read_design(str(EXAMPLES[EXAMPLE_IDS.index(name)])))
+    assert (d["format"], d["version"], d["units"]) == ("popup-book/design", 1, "mm")
+    assert d["patches"] and d["hinges"]
+    assert all(shoelace(p["polygon"]) > 0 for p in d["patches"])
+
+
+@pytest.mark.parametrize("name", EXAMPLE_IDS)
+def test_simulate_matches_the_cli(simulated, cli_simulated, name):
+    out, proc = cli_simulated[name]
+    assert proc.returncode == 0, proc.stderr
+    written = load(out)
+    mine = simulated[name]
+    for key in ("patches", "hinges", "slits", "linkage_tree"):
+        assert mine[key] == written[key], key
+    assert mine["motion"]["t"] == pytest.approx(written["motion"]["t"], abs=1e-12)
+    np.testing.assert_allclose(poses(mine), poses(written), atol=1e-9)
+
+
+@pytest.mark.parametrize("name", EXAMPLE_IDS)
+def test_simulated_output_revalidates(native, simulated, name):
+    text = json.dumps(simulated[name])
+    again = json.loads(native.validate_design(text))
+    for key in ("patches", "hinges", "slits", "linkage_tree"):
+        assert again[key] == simulated[name][key], key
+    # the motion survives the round trip
+    assert again["motion"]["t"] == pytest.approx(simulated[name]["motion"]["t"], abs=1e-12)
+    np.testing.assert_allclose(poses(again), poses(simulated[name]), atol=1e-12)
+
+
+def test_simulate_samples_option(native):
+    d = json.loads(native.simulate(native.read_design(str(EXAMPLES[0])), samples=150))
+    assert len(d["motion"]["t"]) >= 150
+
+
+@pytest.mark.parametrize("name", EXAMPLE_IDS)
+def test_parameter_count(simulated, name):
+    tree = simulated[name]["linkage_tree"]
+    expected = 0
+    for node in tree["nodes"]:
+        n = len(node["parameters"])
+        if node["type"] == "EP":
+            assert n % 2 == 0 and 6 <= n <= 12  # 3 to 6 vertices
+        else:
+            full = FULL_PARAMETERS[node["type"]]
+            assert n == (full - 2 if node["linkage"] in HINGE_LINKAGES else full), node
+        expected += n
+    assert tree["parameter_count"] == expected
+
+
+def test_figure9(simulated):
+    # the paper's Figure 9: 1 VM, 2 PMs, 1 SM, 5 EPs, 98 parameters
+    tree = simulated["figure9"]["linkage_tree"]
+    assert tree["parameter_count"] == 98
+    assert Counter(n["type"] for n in tree["nodes"]) == {"VM": 1, "PM": 2, "SM": 1, "EP": 5}
+    assert len(simulated["figure9"]["slits"]) == 1  # the SM's slit
+
+
+# --- check --------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", EXAMPLE_IDS)
+def test_check_examples(checked, name):
+    report = checked[name]
+    assert report["degrees_of_freedom"] == 1
+    assert report["invariants"]["failures"] == []
+    inv = report["invariants"]
+    assert inv["max_rigidity_error"] <= 1e-9
+    assert inv["max_hinge_gap_mm"] <= 1e-6
+    assert inv["max_flatness_mm"] <= 1e-6
+    assert inv["max_hinge_turn_error"] <= 1e-6
+    assert report["collision_free"] is True and report["collisions"] == []
+    assert report["collision_samples"] >= 64
+    assert report["ok"] is True
+
+
+def test_check_accepts_tree_only_designs(native):
+    # a design without motion checks the same as its simulated form
+    report = json.loads(native.check(native.read_design(str(FIGURE9))))
+    assert report["ok"] is True and report["degrees_of_freedom"] == 1
+
+
+def pairs(report):
+    return {tuple(c["patches"]) for c in report["collisions"]}
+
+
+def check_file(native, path, **kwargs):
+    return json.loads(native.check(native.read_design(str(path)), **kwargs))
+
+
+def test_check_coupler_crossing(native):
+    for ground in (None, True, False):  # no pair involves the page
+        report = check_file(native, COUPLER_CROSSING, ground_collision=ground)
+        assert report["collision_free"] is False and report["ok"] is False
+        assert report["degrees_of_freedom"] == 1 and report["invariants"]["failures"] == []
+        assert pairs(report) == {(3, 6), (7, 11)}
+        for c in report["collisions"]:
+            assert 0 < c["first_t"] <= c["last_t"] < 1
+
+
+def test_check_under_page(native):
+    # the page (None) is hit by the child PM's T2, T3, T4 when it is an obstacle
+    expected = {(5, None), (6, None), (7, None)}
+    assert pairs(check_file(native, UNDER_PAGE, ground_collision=True)) == expected
+    assert pairs(check_file(native, UNDER_PAGE)) == expected  # the design's option is on
+    free = check_file(native, UNDER_PAGE, ground_collision=False)
+    assert free["collision_free"] is True and free["collisions"] == [] and free["ok"] is True
+
+    # the design's option off: None follows it
+    design = json.loads(native.read_design(str(UNDER_PAGE)))
+    design["options"]["ground_collision"] = False
+    assert json.loads(native.check(json.dumps(design)))["collision_free"] is True
+    assert pairs(json.loads(native.check(json.dumps(design), ground_collision=True))) == expected
+
+
+# --- errors -------------------------------------------------------------------
+
+def test_errors_raise_popup_error(native, tmp_path):
+    assert issubclass(native.PopupError, Exception)
+    good = native.read_design(str(EXAMPLES[0]))
+    missing = tmp_path / "nothere.json"
+    with pytest.raises(native.PopupError, match="cannot read design file.*nothere.json"):
+        native.read_design(str(missing))
+    bad = tmp_path / "bad.json"
+    bad.write_text("[1, 2")
+    with pytest.raises(native.PopupError, match="bad.json: not valid JSON"):
+        native.read_design(str(bad))
+    with pytest.raises(native.PopupError, match="not valid JSON"):
+        native.validate_design("{nope")
+    with pytest.raises(native.PopupError, match="not valid JSON"):
+        native.check("")
+    with pytest.raises(native.PopupError, match="missing \"linkage_tree\""):
+        native.validate_design(json.dumps({"format": "popup-book/design", "version": 1, "units": "mm",
+                                          "page": {"width": 210, "height": 210}}))
+    with pytest.raises(native.PopupError, match="samples must be at least 64"):
+        native.simulate(good, samples=63)
+    for step in (0.0, -1.0, float("nan")):
+        with pytest.raises(native.PopupError, match="max_step_mm must be positive"):
+            native.simulate(good, max_step_mm=step)
+        with pytest.raises(native.PopupError, match="max_step_mm must be positive"):
+            native.check(good, max_step_mm=step)
+
+
+def test_validate_refuses_stale_geometry(native, simulated):
+    d = json.loads(json.dumps(simulated["pm_root"]))
+    d["patches"][1]["polygon"][2][1] += 1.0
+    with pytest.raises(native.PopupError, match=r"patches\[1\]\.polygon"):
+        native.validate_design(json.dumps(d))
+
+
+# --- patterns -----------------------------------------------------------------
+
+def disk_rgba(size, centre, radius):
+    """A red disk, opaque, on a transparent background."""
+    yy, xx = np.mgrid[0:size, 0:size]
+    inside = (xx + 0.5 - centre[0]) ** 2 + (yy + 0.5 - centre[1]) ** 2 <= radius ** 2
+    img = np.zeros((size, size, 4), np.uint8)
+    img[inside] = (220, 30, 30, 255)
+    return img, int(inside.sum())
+
+
+def test_load_pattern_disk(native, tmp_path):
+    r = 60.0
+    img, pixels = disk_rgba(200, (100, 100), r)
+    path = tmp_path / "disk.png"
+    write_png_rgba(path, img)
+    p = native.load_pattern(str(path))
+    assert p["path"] == str(path)
+    assert (p["width"], p["height"]) == (200, 200)
+    assert p["shape_source"] == "alpha"
+    assert p["shape_pixels"] == pytest.approx(np.pi * r * r, rel=0.03)
+    assert p["shape_pixels"] == pytest.approx(pixels, rel=0.01)
+    assert p["holes_px"] == [] and p["dropped_components"] == 0
+    # the outline hugs the disk; counter-clockwise on the page is clockwise
+    # (negative area) in pixel coordinates, y down
+    outline = np.array(p["outline_px"])
+    assert shoelace(outline) == pytest.approx(-np.pi * r * r, rel=0.03)
+    distance = np.linalg.norm(outline - 100.0, axis=1)
+    assert np.all(np.abs(distance - r) < 2.0)
+
+
+def test_load_pattern_keeps_largest_component(native, tmp_path):
+    img, _ = disk_rgba(200, (80, 100), 50)
+    small, small_pixels = disk_rgba(200, (170, 30), 12)
+    img[small[..., 3] > 0] = small[small[..., 3] > 0]
+    path = tmp_path / "two.png"
+    write_png_rgba(path, img)
+    p = native.load_pattern(str(path))
+    assert p["dropped_components"] == 1
+    assert p["shape_pixels"] == pytest.approx(np.pi * 50 * 50, rel=0.03)  # the small disk left out
+
+
+def test_load_pattern_errors(native, tmp_path):
+    missing = tmp_path / "nothere.png"
+    with pytest.raises(native.PopupError, match=re.escape(str(missing))):
+        native.load_pattern(str(missing))
+    junk = tmp_path / "junk.png"
+    junk.write_bytes(b"this is not a picture")
+    with pytest.raises(native.PopupError, match="junk.png"):
+        native.load_pattern(str(junk))
+    empty = tmp_path / "empty.png"
+    write_png_rgba(empty, np.zeros((64, 64, 4), np.uint8))  # all transparent: no shape
+    with pytest.raises(native.PopupError, match="empty.png"):
+        native.load_pattern(str(empty))
