@@ -11,6 +11,12 @@
 #include "popup/design_file.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
+#include "popup/pattern.h"
+#include "popup/solver.h"
+
+#include <chrono>
+#include <cmath>
+#include <unistd.h>
 
 namespace {
 
@@ -20,6 +26,7 @@ constexpr const char* kUsage =
     "commands:\n"
     "  simulate DESIGN.json -o OUT.json [--samples N]   recompute the motion from the linkage tree\n"
     "  check DESIGN.json [--ground-collision on|off]     invariants, degrees of freedom, collisions\n"
+    "  solve SOURCE TARGET -o DESIGN.json [options]      design a pop-up from two pictures\n"
     "\n"
     "Run 'popup-book <command> --help' for a command's options.\n";
 
@@ -40,6 +47,28 @@ constexpr const char* kCheckUsage =
     "so that no vertex moves over MM millimetres (default 0.1) between them.\n"
     "Exits 1 when anything fails.\n";
 
+constexpr const char* kSolveUsage =
+    "usage: popup-book solve SOURCE TARGET -o DESIGN.json [options]\n"
+    "\n"
+    "Designs a transforming pop-up that shows the SOURCE picture flat and the\n"
+    "TARGET picture once the tab is pushed (pictures with transparency, or on a\n"
+    "uniform background). Writes the best design with its motion and energy,\n"
+    "and the ranked alternatives beside it.\n"
+    "\n"
+    "options:\n"
+    "  --preset fast|paper     fast (default) or the paper's published search\n"
+    "  --seed N                random seed (default 1): same seed, same design\n"
+    "  --max-mechanisms N      basic mechanisms, 1..5 (default 5)\n"
+    "  --max-extended N        extended patches, 0..12 (default 12)\n"
+    "  --ground-collision      the page is an obstacle (pop-ups inside a book)\n"
+    "  --page-size WxH         page in mm (default 210x210)\n"
+    "  --threads N             worker threads (default: every core)\n"
+    "  --time-limit S          stop after S seconds, keeping the best so far\n"
+    "  --alternatives K        designs to keep, 1..20 (default 3)\n"
+    "\n"
+    "Exits 1 when no collision-free design is found (the best attempt is still\n"
+    "written, marked as colliding).\n";
+
 struct UsageError {
   std::string message;
 };
@@ -50,7 +79,8 @@ struct Arguments {
   std::map<std::string, std::string> flags;
 };
 
-Arguments parse(int argc, char** argv, const std::vector<std::string>& known, const char* usage) {
+Arguments parse(int argc, char** argv, const std::vector<std::string>& known, const char* usage,
+                const std::vector<std::string>& switches = {}) {
   Arguments args;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -59,6 +89,12 @@ Arguments parse(int argc, char** argv, const std::vector<std::string>& known, co
       std::exit(0);
     }
     if (!a.empty() && a[0] == '-') {
+      bool is_switch = false;
+      for (const std::string& k : switches) is_switch = is_switch || k == a;
+      if (is_switch) {
+        args.flags[a] = "on";
+        continue;
+      }
       bool ok = false;
       for (const std::string& k : known) ok = ok || k == a;
       if (!ok) throw UsageError{"unknown option '" + a + "'"};
@@ -155,6 +191,102 @@ int check_command(int argc, char** argv) {
   return ok ? 0 : 1;
 }
 
+// WxH in millimetres.
+void page_size(const std::string& text, double& width, double& height) {
+  const size_t x = text.find_first_of("xX");
+  if (x == std::string::npos) throw UsageError{"--page-size takes WxH in mm (e.g. 210x297), not '" + text + "'"};
+  width = positive_number("--page-size", text.substr(0, x));
+  height = positive_number("--page-size", text.substr(x + 1));
+}
+
+int solve_command(int argc, char** argv) {
+  const Arguments args = parse(argc, argv,
+                               {"-o", "--output", "--preset", "--seed", "--max-mechanisms", "--max-extended",
+                                "--page-size", "--threads", "--time-limit", "--alternatives"},
+                               kSolveUsage, {"--ground-collision"});
+  if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
+  std::string out = args.flags.count("-o") ? args.flags.at("-o") : "";
+  if (args.flags.count("--output")) out = args.flags.at("--output");
+  if (out.empty()) throw UsageError{"solve needs -o DESIGN.json"};
+  auto flag = [&](const char* name) { return args.flags.count(name) ? args.flags.at(name) : std::string(); };
+
+  popup::SolveOptions options;
+  if (!flag("--preset").empty()) {
+    if (flag("--preset") != "fast" && flag("--preset") != "paper")
+      throw UsageError{"--preset takes fast or paper, not '" + flag("--preset") + "'"};
+    options.preset = popup::preset_from_string(flag("--preset"));
+  }
+  if (!flag("--seed").empty()) options.seed = static_cast<std::uint64_t>(whole_number("--seed", flag("--seed"), 0, 2147483647));
+  if (!flag("--max-mechanisms").empty()) options.max_mechanisms = whole_number("--max-mechanisms", flag("--max-mechanisms"), 1, 5);
+  if (!flag("--max-extended").empty()) options.max_extended = whole_number("--max-extended", flag("--max-extended"), 0, 12);
+  if (!flag("--threads").empty()) options.threads = whole_number("--threads", flag("--threads"), 1, 256);
+  if (!flag("--alternatives").empty()) options.alternatives = whole_number("--alternatives", flag("--alternatives"), 1, 20);
+  if (!flag("--time-limit").empty()) options.time_limit_s = positive_number("--time-limit", flag("--time-limit"));
+  options.ground_collision = args.flags.count("--ground-collision") > 0;
+  popup::PageOptions page;
+  if (!flag("--page-size").empty()) page_size(flag("--page-size"), page.width_mm, page.height_mm);
+
+  popup::Pattern source = popup::load_pattern(args.positional[0]);
+  popup::Pattern target = popup::load_pattern(args.positional[1]);
+  popup::place_on_page(source, target, page);
+
+  // Progress: a line redrawn on a terminal, a line every few seconds otherwise.
+  const bool terminal = isatty(STDERR_FILENO);
+  auto last_line = std::chrono::steady_clock::now();
+  const popup::SolveResult result = popup::solve(source, target, options, [&](const popup::Progress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (terminal || now - last_line > std::chrono::seconds(5)) {
+      last_line = now;
+      std::fprintf(stderr, "%s%5.1f%%  best E %.4f  %lld evaluations  %.1f s%s", terminal ? "\r" : "",
+                   100.0 * p.fraction, p.best_energy, p.evaluations, p.seconds, terminal ? "   " : "\n");
+    }
+    return true;
+  });
+  if (terminal) std::fprintf(stderr, "\n");
+  if (result.solutions.empty())
+    throw popup::Error("no valid design found for these pictures; try more mechanisms or extended patches");
+
+  const popup::Solution& best = result.solutions.front();
+  popup::Design design;
+  design.page_width_mm = page.width_mm;
+  design.page_height_mm = page.height_mm;
+  design.source = popup::PatternReference{args.positional[0], source.bounds_mm()};
+  design.target = popup::PatternReference{args.positional[1], target.bounds_mm()};
+  design.options = {{"preset", popup::to_string(options.preset)},
+                    {"seed", options.seed},
+                    {"max_mechanisms", options.max_mechanisms},
+                    {"max_extended", options.max_extended},
+                    {"ground_collision", options.ground_collision},
+                    {"time_limit", options.time_limit_s},
+                    {"alternatives", options.alternatives}};
+  design.tree = best.tree;
+  popup::simulate(design);
+  design.energy = best.energy;
+  for (size_t i = 1; i < result.solutions.size(); ++i)
+    design.alternatives.push_back({{"energy", popup::energy_to_json(result.solutions[i].energy)},
+                                   {"configuration", result.solutions[i].configuration.describe()},
+                                   {"linkage_tree", popup::tree_to_json(result.solutions[i].tree)}});
+  const popup::SolveStats& stats = result.stats;
+  design.solve = {{"preset", popup::to_string(options.preset)},
+                  {"configuration", best.configuration.describe()},
+                  {"evaluations", stats.evaluations},
+                  {"seconds", stats.seconds},
+                  {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
+                  {"configurations", stats.configurations},
+                  {"cancelled", stats.cancelled},
+                  {"timed_out", stats.timed_out}};
+  popup::write_design(design, out);
+  const popup::EnergyTerms& e = best.energy;
+  std::printf("wrote %s: E %.4f (Ec %.4f, Ea %.4f, Ef %.4f), %s, %s; %lld evaluations in %.1f s%s\n", out.c_str(), e.E,
+              e.Ec, e.Ea, e.Ef, e.collision_free ? "collision-free" : "COLLIDING", best.configuration.describe().c_str(),
+              stats.evaluations, stats.seconds, stats.timed_out ? " (time limit reached)" : "");
+  if (!e.collision_free) {
+    std::fprintf(stderr, "popup-book: no collision-free design found; the best attempt, written, collides\n");
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,6 +299,7 @@ int main(int argc, char** argv) {
     }
     if (command == "simulate") return simulate_command(argc, argv);
     if (command == "check") return check_command(argc, argv);
+    if (command == "solve") return solve_command(argc, argv);
     throw UsageError{"unknown command '" + command + "'"};
   } catch (const UsageError& e) {
     std::cerr << "popup-book: " << e.message << "\n\n" << kUsage;

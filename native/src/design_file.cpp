@@ -229,6 +229,25 @@ Motion read_motion(const Reader& r, const json& j, const Mechanism& mechanism) {
 
 }  // namespace
 
+json energy_to_json(const EnergyTerms& e) {
+  return {{"E", e.E},
+          {"Ec", e.Ec},
+          {"Ea", e.Ea},
+          {"Ef", e.Ef},
+          {"collision_free", e.collision_free},
+          {"redundant", {e.redundant[0], e.redundant[1]}},
+          {"unrepresented", {e.unrepresented[0], e.unrepresented[1]}}};
+}
+
+json tree_to_json(const LinkageTree& tree) {
+  json nodes = json::array();
+  for (const LinkageNode& node : tree.nodes) nodes.push_back(node_to_json(node));
+  const PullTabOptions& tab = tree.pull_tab;
+  return {{"nodes", nodes},
+          {"parameter_count", tree.parameter_count()},
+          {"pull_tab", {{"enabled", tab.enabled}, {"throw", tab.throw_mm}, {"width", tab.width_mm}, {"handle", tab.handle_mm}}}};
+}
+
 json to_json(const Design& d) {
   json j;
   j["format"] = "popup-book/design";
@@ -241,12 +260,7 @@ json to_json(const Design& d) {
   j["patterns"] = patterns;
   j["options"] = d.options;
   j["options"]["ground_collision"] = d.ground_collision();
-  json nodes = json::array();
-  for (const LinkageNode& node : d.tree.nodes) nodes.push_back(node_to_json(node));
-  const PullTabOptions& tab = d.tree.pull_tab;
-  j["linkage_tree"] = {{"nodes", nodes},
-                       {"parameter_count", d.tree.parameter_count()},
-                       {"pull_tab", {{"enabled", tab.enabled}, {"throw", tab.throw_mm}, {"width", tab.width_mm}, {"handle", tab.handle_mm}}}};
+  j["linkage_tree"] = tree_to_json(d.tree);
   json patches = json::array();
   for (const Patch& p : d.mechanism.patches) {
     json polygon = json::array();
@@ -285,8 +299,9 @@ json to_json(const Design& d) {
     }
     j["motion"] = {{"t", d.motion.t}, {"poses", poses}};
   }
-  if (d.energy)
-    j["energy"] = {{"E", d.energy->E}, {"Ec", d.energy->Ec}, {"Ea", d.energy->Ea}, {"Ef", d.energy->Ef}, {"collision_free", d.energy->collision_free}};
+  if (d.energy) j["energy"] = energy_to_json(*d.energy);
+  if (!d.alternatives.empty()) j["alternatives"] = d.alternatives;
+  if (!d.solve.empty()) j["solve"] = d.solve;
   return j;
 }
 
@@ -347,7 +362,18 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     const json& free = r.member(e, "energy", "collision_free");
     if (!free.is_boolean()) r.fail("energy.collision_free", "expected true or false");
     terms.collision_free = free.get<bool>();
+    for (const auto& [key, values] : {std::pair{"redundant", terms.redundant}, std::pair{"unrepresented", terms.unrepresented}}) {
+      if (!e.contains(key)) continue;
+      const json& pair = r.array(e[key], std::string("energy.") + key);
+      if (pair.size() != 2) r.fail(std::string("energy.") + key, "expected two numbers, one per state");
+      for (size_t s = 0; s < 2; ++s) values[s] = r.number(pair[s], at(std::string("energy.") + key, s));
+    }
     d.energy = terms;
+  }
+  if (j.contains("alternatives")) d.alternatives = r.array(j["alternatives"], "alternatives");
+  if (j.contains("solve")) {
+    if (!j["solve"].is_object()) r.fail("solve", "expected an object");
+    d.solve = j["solve"];
   }
   return d;
 }

@@ -83,27 +83,42 @@ VisibilityRaster visibility(const FlatLayout& layout, double mm_per_px, const Ei
   r.patch.assign(static_cast<size_t>(r.width) * r.height, -1);
   r.face.assign(r.patch.size(), 0);
   std::vector<double> top(r.patch.size(), -1e300);
+  std::vector<double> crossings;
+  // Scanlines through pixel centres, even-odd spans per patch, a z-buffer
+  // of the heights just inside the motion.
   for (size_t i = 0; i < layout.polygons.size(); ++i) {
     const Polygon2& polygon = layout.polygons[i];
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (const Vec2& v : polygon) x0 = std::min(x0, v.x()), x1 = std::max(x1, v.x()), y0 = std::min(y0, v.y()), y1 = std::max(y1, v.y());
-    const int cx0 = std::max(0, static_cast<int>(std::floor((x0 - r.origin_mm.x()) / mm_per_px)));
-    const int cx1 = std::min(r.width - 1, static_cast<int>(std::ceil((x1 - r.origin_mm.x()) / mm_per_px)));
-    const int cy0 = std::max(0, static_cast<int>(std::floor((r.origin_mm.y() - y1) / mm_per_px)));
-    const int cy1 = std::min(r.height - 1, static_cast<int>(std::ceil((r.origin_mm.y() - y0) / mm_per_px)));
     const Eigen::Vector3d& hp = layout.height[i];
-    for (int y = cy0; y <= cy1; ++y)
-      for (int x = cx0; x <= cx1; ++x) {
-        const Vec2 p = r.pixel_centre(x, y);
-        if (!contains(polygon, p)) continue;
-        const double z = hp[0] + hp[1] * p.x() + hp[2] * p.y();
-        const size_t k = static_cast<size_t>(y) * r.width + x;
-        if (z > top[k]) {
-          top[k] = z;
-          r.patch[k] = static_cast<int>(i);
-          r.face[k] = static_cast<signed char>(layout.face[i]);
+    double y0 = 1e300, y1 = -1e300;
+    for (const Vec2& v : polygon) y0 = std::min(y0, v.y()), y1 = std::max(y1, v.y());
+    const int row0 = std::max(0, static_cast<int>(std::floor((r.origin_mm.y() - y1) / mm_per_px)));
+    const int row1 = std::min(r.height - 1, static_cast<int>(std::ceil((r.origin_mm.y() - y0) / mm_per_px)));
+    for (int row = row0; row <= row1; ++row) {
+      const double y = r.origin_mm.y() - (row + 0.5) * mm_per_px;
+      crossings.clear();
+      for (size_t k = 0, j = polygon.size() - 1; k < polygon.size(); j = k++) {
+        const Vec2& a = polygon[k];
+        const Vec2& b = polygon[j];
+        if ((a.y() > y) != (b.y() > y)) crossings.push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+      }
+      std::sort(crossings.begin(), crossings.end());
+      for (size_t c = 0; c + 1 < crossings.size(); c += 2) {
+        // Pixel centres x_c = origin + (col + 0.5) * mm_per_px inside [left, right).
+        const int col0 = std::max(0, static_cast<int>(std::ceil((crossings[c] - r.origin_mm.x()) / mm_per_px - 0.5)));
+        const int col1 =
+            std::min(r.width - 1, static_cast<int>(std::ceil((crossings[c + 1] - r.origin_mm.x()) / mm_per_px - 0.5)) - 1);
+        for (int col = col0; col <= col1; ++col) {
+          const double x = r.origin_mm.x() + (col + 0.5) * mm_per_px;
+          const double z = hp[0] + hp[1] * x + hp[2] * y;
+          const size_t k = static_cast<size_t>(row) * r.width + col;
+          if (z > top[k]) {
+            top[k] = z;
+            r.patch[k] = static_cast<int>(i);
+            r.face[k] = static_cast<signed char>(layout.face[i]);
+          }
         }
       }
+    }
   }
   return r;
 }

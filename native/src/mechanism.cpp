@@ -104,7 +104,7 @@ class Builder {
     }
     if (tree_.pull_tab.enabled) build_pull_tab();
     settle_glued_sides();
-    check_motion_constraints();
+    if (options_.check_motion) check_motion_constraints();
     return std::move(m_);
   }
 
@@ -328,11 +328,12 @@ class Builder {
     fail(node, "has no hinge h" + std::to_string(index));
   }
 
-  // The host's hinge lines, for the one-side-of-each-hinge rule.
+  // The host's mechanism hinge lines, for the one-side-of-each-hinge rule
+  // (a slide patch's hinge may sit inside it).
   std::vector<Line2> hinge_lines_of(int patch) const {
     std::vector<Line2> lines;
     for (const Hinge& h : m_.hinges) {
-      if (h.patches[0] != patch && h.patches[1] != patch) continue;
+      if (h.index == 0 || (h.patches[0] != patch && h.patches[1] != patch)) continue;
       lines.push_back(Line2{h.line[0], (h.line[1] - h.line[0]).normalized()});
     }
     return lines;

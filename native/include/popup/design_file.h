@@ -12,6 +12,7 @@
 //   slits [{patch, slide_patch, line}]
 //   motion {t [...], poses [[16 numbers row-major per patch] per t]}
 //   energy {E, Ec, Ea, Ef, collision_free}                      (once solved)
+//   alternatives [{energy, linkage_tree}], solve {preset, evaluations, ...}
 //
 // The linkage tree is the source of truth: reading rebuilds the patches,
 // hinges and slits from it and refuses a file whose stored geometry does not
@@ -23,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "popup/energy.h"
 #include "popup/mechanism.h"
 #include "popup/motion.h"
 
@@ -31,11 +33,6 @@ namespace popup {
 struct PatternReference {
   std::string path;
   Eigen::Vector4d bounds = Eigen::Vector4d::Zero();
-};
-
-struct EnergyTerms {
-  double E = 0.0, Ec = 0.0, Ea = 0.0, Ef = 0.0;
-  bool collision_free = false;
 };
 
 struct Design {
@@ -47,6 +44,10 @@ struct Design {
   Mechanism mechanism;
   Motion motion;  // empty until simulated
   std::optional<EnergyTerms> energy;
+  // Written by the optimiser and kept as they are: the ranked alternatives
+  // ([{energy, linkage_tree}]) and what the search did ({evaluations, ...}).
+  nlohmann::json alternatives = nlohmann::json::array();
+  nlohmann::json solve = nlohmann::json::object();
 
   bool ground_collision() const { return options.value("ground_collision", false); }
 };
@@ -55,6 +56,8 @@ struct Design {
 void simulate(Design& design, const MotionOptions& options = {});
 
 nlohmann::json to_json(const Design& design);
+nlohmann::json energy_to_json(const EnergyTerms& energy);
+nlohmann::json tree_to_json(const LinkageTree& tree);
 // What reading does with the stored patches, hinges, slits and motion.
 enum class Derived {
   Verify,    // check them against the linkage tree and keep the motion

@@ -19,6 +19,9 @@ struct BuildOptions {
   double slit_margin_mm = 0.5;  // slits are this much longer at each end
   // Samples of the motion used to check the slide and V-fold constraints.
   int constraint_samples = 181;
+  // Off: only the flat layout (geometry rules), no motion-wide constraints;
+  // for looking at a part of a tree while encoding it.
+  bool check_motion = true;
 };
 
 // One four-bar loop T1..T4 with hinges h1..h4, as laid out flat. For a PM

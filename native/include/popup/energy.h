@@ -1,0 +1,89 @@
+// The paper's energy (section 4.2.1), exactly as published:
+//   E  = ls Es + (1 - ls) Ef, ls = 0.4
+//   Es = Ec + Ea
+//   Ec = D(S1, U1) + D(S2, U2), the shape-context cost of each flat state's
+//        outline against its pattern's outline (100 samples per contour)
+//   Ea = sum over both states of la |S \ U| + (1 - la) |U \ S|, la = 0.1
+//   Ef = area of the patch regions visible from the same side in both states
+// with areas normalised by the total area of the patches. The pull-tab is
+// not part of the picture and is left out of S and of the patch area.
+// A colliding design scores above every collision-free one (collision adds
+// kCollisionPenalty) and an invalid one above both.
+//
+// The areas come from rasters of the flat states (flat_state.h) on one grid
+// for both patterns, over the frame a design must stay in; the resolution is
+// an option. A design that leaves the frame is invalid.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "popup/collision.h"
+#include "popup/flat_state.h"
+#include "popup/mechanism.h"
+#include "popup/pattern.h"
+#include "popup/shape_context.h"
+
+namespace popup {
+
+constexpr double kCollisionPenalty = 1000.0;
+constexpr double kInvalidEnergy = 1e6;
+
+struct EnergyOptions {
+  double shape_weight = 0.4;      // ls
+  double redundant_weight = 0.1;  // la
+  double raster_mm = 1.0;
+  // Designs must stay, in both flat states, inside the frame: the two shapes'
+  // bounding boxes grown by this fraction of their larger extent.
+  double frame_margin = 0.05;
+  ShapeContextOptions shape_context;  // 100 samples per contour
+  bool ground_collision = false;
+  CollisionOptions collision;
+  // Skip the collision check (the caller checks it itself).
+  bool check_collisions = true;
+};
+
+struct EnergyTerms {
+  double E = 0.0, Ec = 0.0, Ea = 0.0, Ef = 0.0;
+  bool collision_free = false;
+  bool valid = true;
+  // Normalised areas behind Ea, per state: redundant |S \ U| and unrepresented |U \ S|.
+  double redundant[2] = {0.0, 0.0};
+  double unrepresented[2] = {0.0, 0.0};
+};
+
+// The two patterns as the energy sees them: masks on the evaluation grid and
+// outline descriptors, computed once per solve and shared by every
+// evaluation (read-only, so safe across threads).
+class EnergyModel {
+ public:
+  EnergyModel(const Pattern& source, const Pattern& target, const EnergyOptions& options = {});
+
+  EnergyTerms evaluate(const Mechanism& mechanism) const;
+  const EnergyOptions& options() const { return options_; }
+  // The frame and grid: [xmin, ymin, xmax, ymax] on the page.
+  const Eigen::Vector4d& grid_bounds() const { return bounds_; }
+  // Pattern masks on the grid (row-major, 1 inside), untransformed then transformed.
+  const std::vector<unsigned char>& pattern_mask(int state) const { return masks_[state]; }
+  int grid_width() const { return width_; }
+  int grid_height() const { return height_; }
+  // Inside pattern `state` (0 source, 1 target) at a page point, and the
+  // distance from there to its boundary (mm, to the nearest grid cell).
+  bool inside(int state, const Vec2& p) const;
+  double boundary_distance(int state, const Vec2& p) const;
+
+ private:
+  EnergyOptions options_;
+  Eigen::Vector4d bounds_;
+  int width_ = 0, height_ = 0;
+  std::vector<unsigned char> masks_[2];
+  std::vector<float> boundary_distance_[2];
+  int cell_at(const Vec2& p) const;
+  ShapeDescriptor outlines_[2];
+};
+
+// The outline of what a visibility raster covers (its largest component), in
+// page millimetres, counter-clockwise; empty when nothing is covered.
+Polygon2 covered_outline(const VisibilityRaster& raster);
+
+}  // namespace popup

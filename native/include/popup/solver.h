@@ -1,0 +1,106 @@
+// The optimiser: two pictures in, ranked designs out.
+//
+// Preset `paper` is the published method (section 4.2.2): linkage trees of
+// at most 5 basic mechanisms and 12 EPs, taken smallest first; per
+// configuration a GA on integer-encoded parameters (random initial
+// population, Gaussian mutation, single-point crossover, tournament
+// selection; 10 runs x 50 generations x 1000 individuals, crossover 0.4,
+// mutation 0.3) with the greedy acceleration that fixes good vertices
+// between runs.
+//
+// Preset `fast` (the default) grows the tree instead of enumerating it: the
+// best root first, then one node at a time, each candidate screened on a
+// few random placements and only the most promising refined by an
+// evolution strategy over the new node's genes and then over all of them;
+// it stops when no node improves the energy. Collisions are checked on a
+// coarse sampling while searching and on the fine one for the designs
+// reported, which carry the real energy of the real mechanism.
+//
+// Both are deterministic for a seed: every random choice is made on the
+// calling thread, and candidates are evaluated (on all cores) as pure
+// functions of their genes, so the thread count does not change the result.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "popup/energy.h"
+#include "popup/linkage_tree.h"
+#include "popup/pattern.h"
+#include "popup/search_space.h"
+
+namespace popup {
+
+enum class Preset { Fast, Paper };
+const char* to_string(Preset preset);
+Preset preset_from_string(const std::string& name);  // throws popup::Error
+
+struct SolveOptions {
+  Preset preset = Preset::Fast;
+  std::uint64_t seed = 1;
+  int max_mechanisms = 5;  // basic mechanisms (PM, VM, SM): 1..5
+  int max_extended = 12;   // extended patches: 0..12
+  bool ground_collision = false;
+  int threads = 0;            // 0: every core
+  double time_limit_s = 0.0;  // 0: none
+  int alternatives = 3;       // designs returned, ranked: 1..20
+  PullTabOptions pull_tab;
+  // Energy while searching: collisions on a coarse sampling.
+  double search_raster_mm = 1.5;
+  double search_collision_step_mm = 2.0;
+  // Energy of the designs reported.
+  double final_raster_mm = 1.0;
+  double final_collision_step_mm = 0.1;
+  // The paper's GA.
+  int ga_runs = 10;
+  int ga_generations = 50;
+  int ga_population = 1000;
+  double ga_crossover = 0.4;
+  double ga_mutation = 0.3;
+  int ga_levels = 1024;  // integer values per parameter
+  bool greedy_acceleration = true;
+  // The fast search's effort.
+  int fast_root_generations = 30;
+  int fast_screen_samples = 10;
+  int fast_refine_candidates = 3;
+
+  // Throws popup::Error naming the option and its allowed range.
+  void validate() const;
+};
+
+struct Solution {
+  Configuration configuration;
+  std::vector<double> genes;
+  LinkageTree tree;
+  EnergyTerms energy;
+};
+
+struct SolveStats {
+  long long evaluations = 0;
+  double seconds = 0.0;
+  int configurations = 0;  // configurations searched
+  bool cancelled = false;
+  bool timed_out = false;
+};
+
+struct SolveResult {
+  std::vector<Solution> solutions;  // best first
+  SolveStats stats;
+};
+
+struct Progress {
+  double fraction = 0.0;  // of the search, 0..1
+  double best_energy = 0.0;
+  long long evaluations = 0;
+  double seconds = 0.0;
+};
+// Called at least twice a second from the calling thread; return false to
+// cancel (the best designs so far are kept).
+using ProgressCallback = std::function<bool(const Progress&)>;
+
+SolveResult solve(const Pattern& source, const Pattern& target, const SolveOptions& options,
+                  const ProgressCallback& progress = {});
+
+}  // namespace popup

@@ -1,0 +1,167 @@
+#include "popup/energy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "popup/error.h"
+#include "popup/motion.h"
+
+namespace popup {
+
+namespace {
+
+// The frame: both shapes' bounding boxes and a margin around them.
+Eigen::Vector4d frame_for(const Pattern& a, const Pattern& b, double margin_fraction) {
+  Eigen::Vector4d box(1e300, 1e300, -1e300, -1e300);
+  for (const Pattern* pattern : {&a, &b})
+    for (const Vec2& v : pattern->outline_mm())
+      box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
+  const double margin = margin_fraction * std::max(box[2] - box[0], box[3] - box[1]);
+  return box + Eigen::Vector4d(-margin, -margin, margin, margin);
+}
+
+bool is_picture(const Patch& patch) { return patch.role != PatchRole::Tab; }
+
+}  // namespace
+
+Polygon2 covered_outline(const VisibilityRaster& r) {
+  cv::Mat mask(r.height, r.width, CV_8UC1);
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) mask.at<unsigned char>(y, x) = r.at(x, y) >= 0 ? 255 : 0;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  size_t best = contours.size();
+  double best_area = 0.0;
+  for (size_t i = 0; i < contours.size(); ++i) {
+    const double area = std::abs(cv::contourArea(contours[i]));
+    if (area > best_area) best_area = area, best = i;
+  }
+  Polygon2 outline;
+  if (best == contours.size() || contours[best].size() < 3) return outline;
+  for (const cv::Point& p : contours[best]) outline.push_back(r.pixel_centre(p.x, p.y));
+  if (signed_area(outline) < 0) std::reverse(outline.begin(), outline.end());
+  return outline;
+}
+
+EnergyModel::EnergyModel(const Pattern& source, const Pattern& target, const EnergyOptions& options)
+    : options_(options), bounds_(frame_for(source, target, options.frame_margin)) {
+  if (!(options.raster_mm > 0)) throw Error("energy raster resolution must be positive");
+  width_ = std::max(1, static_cast<int>(std::ceil((bounds_[2] - bounds_[0]) / options.raster_mm)));
+  height_ = std::max(1, static_cast<int>(std::ceil((bounds_[3] - bounds_[1]) / options.raster_mm)));
+  const Pattern* patterns[2] = {&source, &target};
+  for (int s = 0; s < 2; ++s) {
+    masks_[s].assign(static_cast<size_t>(width_) * height_, 0);
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x) {
+        const Vec2 p(bounds_[0] + (x + 0.5) * options.raster_mm, bounds_[3] - (y + 0.5) * options.raster_mm);
+        masks_[s][static_cast<size_t>(y) * width_ + x] = patterns[s]->inside(p) ? 1 : 0;
+      }
+    outlines_[s] = describe_shape(patterns[s]->outline_mm(), options.shape_context);
+    // Distance to the boundary: to the nearest cell of the other kind.
+    cv::Mat inside(height_, width_, CV_8UC1, masks_[s].data()), in_dist, out_dist;
+    cv::distanceTransform(inside, in_dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    cv::distanceTransform(1 - inside, out_dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    boundary_distance_[s].resize(masks_[s].size());
+    for (int y = 0; y < height_; ++y)
+      for (int x = 0; x < width_; ++x)
+        boundary_distance_[s][static_cast<size_t>(y) * width_ + x] =
+            static_cast<float>(options.raster_mm * std::max(in_dist.at<float>(y, x), out_dist.at<float>(y, x)));
+  }
+}
+
+int EnergyModel::cell_at(const Vec2& p) const {
+  const int x = static_cast<int>(std::floor((p.x() - bounds_[0]) / options_.raster_mm));
+  const int y = static_cast<int>(std::floor((bounds_[3] - p.y()) / options_.raster_mm));
+  if (x < 0 || y < 0 || x >= width_ || y >= height_) return -1;
+  return y * width_ + x;
+}
+
+bool EnergyModel::inside(int state, const Vec2& p) const {
+  const int k = cell_at(p);
+  return k >= 0 && masks_[state][k];
+}
+
+double EnergyModel::boundary_distance(int state, const Vec2& p) const {
+  const int k = cell_at(p);
+  return k < 0 ? 1e300 : boundary_distance_[state][k];
+}
+
+EnergyTerms EnergyModel::evaluate(const Mechanism& m) const {
+  EnergyTerms terms;
+  double total_area = 0.0;
+  for (const Patch& patch : m.patches)
+    if (is_picture(patch)) total_area += std::abs(signed_area(patch.polygon));
+  if (total_area <= 0) {
+    terms.valid = false;
+    terms.E = kInvalidEnergy;
+    return terms;
+  }
+  const double cell = options_.raster_mm * options_.raster_mm / total_area;
+  const std::vector<Pose> end_poses = body_poses(m, 1.0);
+
+  FlatLayout layouts[2] = {flat_layout(m, FlatState::Untransformed), flat_layout(m, FlatState::Transformed)};
+  // The tab is not part of the picture: leave it out of both states. The
+  // rest must stay within the frame of the pictures.
+  for (FlatLayout& layout : layouts)
+    for (size_t i = 0; i < m.patches.size(); ++i) {
+      if (!is_picture(m.patches[i])) {
+        layout.polygons[i].clear();
+        continue;
+      }
+      for (const Vec2& v : layout.polygons[i])
+        if (v.x() < bounds_[0] || v.y() < bounds_[1] || v.x() > bounds_[2] || v.y() > bounds_[3]) {
+          terms.valid = false;
+          terms.E = kInvalidEnergy;
+          return terms;
+        }
+    }
+  VisibilityRaster rasters[2] = {visibility(layouts[0], options_.raster_mm, bounds_),
+                                 visibility(layouts[1], options_.raster_mm, bounds_)};
+
+  double ea = 0.0, ec = 0.0;
+  for (int s = 0; s < 2; ++s) {
+    long redundant = 0, unrepresented = 0;
+    const std::vector<unsigned char>& mask = masks_[s];
+    for (size_t k = 0; k < mask.size(); ++k) {
+      const bool covered = rasters[s].patch[k] >= 0;
+      redundant += covered && !mask[k];
+      unrepresented += !covered && mask[k];
+    }
+    terms.redundant[s] = static_cast<double>(redundant) * cell;
+    terms.unrepresented[s] = static_cast<double>(unrepresented) * cell;
+    ea += options_.redundant_weight * terms.redundant[s] + (1.0 - options_.redundant_weight) * terms.unrepresented[s];
+    const Polygon2 outline = covered_outline(rasters[s]);
+    ec += outline.size() < 3 ? 1.0 : shape_context_cost(describe_shape(outline, options_.shape_context), outlines_[s]);
+  }
+
+  // Flip term: material points visible at t = 0 (front up) whose patch ends
+  // front up again and which are still visible there.
+  long same_side = 0;
+  const VisibilityRaster& first = rasters[0];
+  const VisibilityRaster& last = rasters[1];
+  for (int y = 0; y < first.height; ++y)
+    for (int x = 0; x < first.width; ++x) {
+      const int p = first.at(x, y);
+      if (p < 0 || layouts[1].face[p] < 0) continue;
+      const Vec3 q = end_poses[m.patches[p].body] * lift(first.pixel_centre(x, y));
+      const int col = static_cast<int>(std::floor((q.x() - last.origin_mm.x()) / last.mm_per_px));
+      const int row = static_cast<int>(std::floor((last.origin_mm.y() - q.y()) / last.mm_per_px));
+      if (col >= 0 && col < last.width && row >= 0 && row < last.height && last.at(col, row) == p) ++same_side;
+    }
+  terms.Ef = static_cast<double>(same_side) * cell;
+  terms.Ea = ea;
+  terms.Ec = ec;
+  terms.E = options_.shape_weight * (ec + ea) + (1.0 - options_.shape_weight) * terms.Ef;
+
+  terms.collision_free = true;
+  if (options_.check_collisions) {
+    CollisionOptions collision = options_.collision;
+    collision.ground_collision = options_.ground_collision;
+    terms.collision_free = find_collisions(m, collision).collision_free;
+    if (!terms.collision_free) terms.E += kCollisionPenalty;
+  }
+  return terms;
+}
+
+}  // namespace popup

@@ -1,0 +1,483 @@
+#include "popup/solver.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+#include <thread>
+
+#include "popup/error.h"
+#include "popup/motion.h"
+
+namespace popup {
+
+const char* to_string(Preset preset) { return preset == Preset::Fast ? "fast" : "paper"; }
+
+Preset preset_from_string(const std::string& name) {
+  if (name == "fast") return Preset::Fast;
+  if (name == "paper") return Preset::Paper;
+  throw Error("unknown preset '" + name + "' (expected fast or paper)");
+}
+
+void SolveOptions::validate() const {
+  auto range = [](const char* name, double value, double lo, double hi) {
+    if (!(value >= lo && value <= hi))
+      throw Error(std::string(name) + " must be from " + std::to_string(static_cast<long long>(lo)) + " to " +
+                  std::to_string(static_cast<long long>(hi)) + ", not " + std::to_string(value));
+  };
+  range("max mechanisms", max_mechanisms, 1, 5);
+  range("max extended patches", max_extended, 0, 12);
+  range("threads", threads, 0, 256);
+  range("alternatives", alternatives, 1, 20);
+  if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s)) throw Error("time limit must be 0 (none) or positive seconds");
+  range("GA runs", ga_runs, 1, 1000);
+  range("GA generations", ga_generations, 1, 100000);
+  range("GA population", ga_population, 2, 1000000);
+  range("GA levels", ga_levels, 2, 1 << 20);
+  if (!(ga_crossover >= 0 && ga_crossover <= 1) || !(ga_mutation >= 0 && ga_mutation <= 1))
+    throw Error("GA crossover and mutation probabilities must be within 0..1");
+  if (!(search_raster_mm > 0) || !(final_raster_mm > 0) || !(search_collision_step_mm > 0) ||
+      !(final_collision_step_mm > 0))
+    throw Error("raster resolutions and collision steps must be positive");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Genes = std::vector<double>;
+
+// Ranks: collision-free designs first, then colliding ones, then invalid.
+struct Score {
+  int tier = 2;
+  double energy = kInvalidEnergy;
+  bool operator<(const Score& o) const { return tier != o.tier ? tier < o.tier : energy < o.energy; }
+};
+
+Score score_of(const EnergyTerms& e) {
+  if (!e.valid) return Score{};
+  return Score{e.collision_free ? 0 : 1, e.E};
+}
+
+struct Cancelled {};
+
+class Search {
+ public:
+  Search(const Pattern& source, const Pattern& target, const SolveOptions& options, const ProgressCallback& progress)
+      : options_(options), progress_(progress), start_(Clock::now()), rng_(options.seed) {
+    EnergyOptions search;
+    search.raster_mm = options.search_raster_mm;
+    search.ground_collision = options.ground_collision;
+    search.collision.max_step_mm = options.search_collision_step_mm;
+    search.collision.min_samples = 24;
+    search.collision.max_samples = 256;  // a coarse look; the reported designs get the fine one
+    search_model_ = std::make_unique<EnergyModel>(source, target, search);
+    EnergyOptions final_options = search;
+    final_options.raster_mm = options.final_raster_mm;
+    final_options.collision.max_step_mm = options.final_collision_step_mm;
+    final_options.collision.min_samples = 64;
+    final_model_ = std::make_unique<EnergyModel>(source, target, final_options);
+    space_.pull_tab = options.pull_tab;
+    const Polygon2 a = source.outline_mm(), b = target.outline_mm();
+    double extent = 0.0;
+    for (const Polygon2* outline : {&a, &b}) {
+      Eigen::Vector4d box(1e300, 1e300, -1e300, -1e300);
+      for (const Vec2& v : *outline)
+        box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
+      extent = std::max({extent, box[2] - box[0], box[3] - box[1]});
+    }
+    space_.size_mm = extent;
+    threads_ = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    build_.constraint_samples = 61;
+  }
+
+  SolveResult run() {
+    SolveResult result;
+    try {
+      if (options_.preset == Preset::Fast)
+        run_fast();
+      else
+        run_paper();
+    } catch (const Cancelled&) {
+    }
+    result.stats.cancelled = cancelled_;
+    result.stats.timed_out = timed_out_;
+    result.solutions = finalise();
+    result.stats.evaluations = evaluations_;
+    result.stats.configurations = static_cast<int>(configurations_.size());
+    result.stats.seconds = elapsed();
+    return result;
+  }
+
+ private:
+  struct Candidate {
+    Configuration configuration;
+    Genes genes;
+    Score score;
+  };
+
+  SolveOptions options_;
+  ProgressCallback progress_;
+  Clock::time_point start_;
+  Clock::time_point last_report_ = Clock::now();
+  std::mt19937_64 rng_;
+  std::unique_ptr<EnergyModel> search_model_, final_model_;
+  SearchSpace space_;
+  BuildOptions build_;
+  unsigned threads_ = 1;
+  long long evaluations_ = 0;
+  long long budget_ = 1;
+  bool cancelled_ = false, timed_out_ = false;
+  std::set<std::string> configurations_;
+  // The best design of every configuration searched, and the best overall.
+  std::map<std::string, Candidate> archive_;
+  Candidate best_;
+
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  double uniform() { return std::uniform_real_distribution<double>(0.0, 1.0)(rng_); }
+  double normal(double sigma) { return std::normal_distribution<double>(0.0, sigma)(rng_); }
+  size_t pick(size_t n) { return std::uniform_int_distribution<size_t>(0, n - 1)(rng_); }
+
+  void note(const Configuration& c, const Genes& genes, const Score& s) {
+    const std::string key = c.describe();
+    configurations_.insert(key);
+    auto it = archive_.find(key);
+    if (it == archive_.end() || s < it->second.score) archive_[key] = Candidate{c, genes, s};
+    if (best_.configuration.nodes.empty() || s < best_.score) best_ = Candidate{c, genes, s};
+  }
+
+  void report() {
+    const double fraction_by_work = std::min(1.0, static_cast<double>(evaluations_) / static_cast<double>(budget_));
+    const double fraction_by_time = options_.time_limit_s > 0 ? std::min(1.0, elapsed() / options_.time_limit_s) : 0.0;
+    if (progress_) {
+      Progress p;
+      p.fraction = std::max(fraction_by_work, fraction_by_time);
+      p.best_energy = best_.configuration.nodes.empty() ? kInvalidEnergy : best_.score.energy;
+      p.evaluations = evaluations_;
+      p.seconds = elapsed();
+      if (!progress_(p)) {
+        cancelled_ = true;
+        throw Cancelled{};
+      }
+    }
+    if (options_.time_limit_s > 0 && elapsed() > options_.time_limit_s) {
+      timed_out_ = true;
+      throw Cancelled{};
+    }
+    last_report_ = Clock::now();
+  }
+
+  Score evaluate_one(const Configuration& c, const Genes& genes, const EnergyModel& model,
+                     const BuildOptions& build) const {
+    try {
+      const Mechanism m = build_mechanism(decode(c, genes, space_), build);
+      return score_of(model.evaluate(m));
+    } catch (const Error&) {
+      return Score{};
+    }
+  }
+
+  // Evaluates a batch on every core, in chunks small enough to report progress
+  // and honour cancellation in time.
+  std::vector<Score> evaluate(const Configuration& c, const std::vector<Genes>& batch) {
+    std::vector<Score> scores(batch.size());
+    const size_t chunk = std::max<size_t>(8, 16 * threads_);
+    for (size_t begin = 0; begin < batch.size(); begin += chunk) {
+      const size_t end = std::min(batch.size(), begin + chunk);
+      std::atomic<size_t> next{begin};
+      auto work = [&] {
+        for (size_t i = next++; i < end; i = next++) scores[i] = evaluate_one(c, batch[i], *search_model_, build_);
+      };
+      std::vector<std::thread> pool;
+      for (unsigned t = 1; t < threads_ && t < end - begin; ++t) pool.emplace_back(work);
+      work();
+      for (std::thread& t : pool) t.join();
+      evaluations_ += static_cast<long long>(end - begin);
+      for (size_t i = begin; i < end; ++i) note(c, batch[i], scores[i]);
+      report();
+    }
+    return scores;
+  }
+
+  Genes random_genes(int n) {
+    Genes g(static_cast<size_t>(n));
+    for (double& x : g) x = uniform();
+    return g;
+  }
+
+  // (mu + lambda) evolution strategy over the genes in `active`, starting
+  // from `start` (random where `randomise`), with a step size that widens on
+  // success and narrows on failure.
+  Candidate evolve(const Configuration& c, Genes start, const std::vector<int>& active, bool randomise, int lambda,
+                   int generations, double sigma) {
+    std::vector<Genes> population;
+    for (int i = 0; i < lambda; ++i) {
+      Genes g = start;
+      if (randomise || i > 0)
+        for (int k : active) g[k] = randomise ? uniform() : std::clamp(g[k] + normal(sigma), 0.0, 1.0);
+      population.push_back(std::move(g));
+    }
+    std::vector<Score> scores = evaluate(c, population);
+    const int mu = std::max(2, lambda / 4);
+    for (int generation = 1; generation < generations; ++generation) {
+      std::vector<size_t> order(population.size());
+      for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return scores[a] < scores[b]; });
+      std::vector<Genes> parents;
+      std::vector<Score> parent_scores;
+      for (int i = 0; i < mu && i < static_cast<int>(order.size()); ++i) {
+        parents.push_back(population[order[i]]);
+        parent_scores.push_back(scores[order[i]]);
+      }
+      std::vector<Genes> children;
+      std::vector<size_t> child_parent;
+      for (int i = 0; i < lambda - mu; ++i) {
+        const size_t p = pick(parents.size());
+        Genes g = parents[p];
+        if (uniform() < 0.3) {
+          const Genes& other = parents[pick(parents.size())];
+          for (int k : active)
+            if (uniform() < 0.5) g[k] = other[k];
+        }
+        for (int k : active)
+          if (uniform() < 0.5) g[k] = std::clamp(g[k] + normal(sigma), 0.0, 1.0);
+        children.push_back(std::move(g));
+        child_parent.push_back(p);
+      }
+      const std::vector<Score> child_scores = evaluate(c, children);
+      int improved = 0;
+      for (size_t i = 0; i < children.size(); ++i) improved += child_scores[i] < parent_scores[child_parent[i]];
+      sigma *= improved * 5 > static_cast<int>(children.size()) ? 1.25 : 0.8;
+      sigma = std::clamp(sigma, 0.002, 0.5);
+      population = parents;
+      scores = parent_scores;
+      population.insert(population.end(), children.begin(), children.end());
+      scores.insert(scores.end(), child_scores.begin(), child_scores.end());
+    }
+    const size_t best = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
+    return Candidate{c, population[best], scores[best]};
+  }
+
+  static std::vector<int> all_genes(const Configuration& c) {
+    std::vector<int> k(static_cast<size_t>(c.gene_count()));
+    for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<int>(i);
+    return k;
+  }
+
+  void run_fast() {
+    const int root_gens = options_.fast_root_generations;
+    budget_ = 2LL * 48 * root_gens + 6000;
+    Candidate current;
+    for (NodeType type : {NodeType::PM, NodeType::VM}) {
+      Configuration c;
+      c.nodes.push_back(NodeSpec{type, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+      Candidate found = evolve(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true, 48, root_gens, 0.15);
+      if (current.configuration.nodes.empty() || found.score < current.score) current = found;
+    }
+    current = evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 12, 0.05);
+    for (;;) {
+      std::vector<Configuration> options =
+          expansions(current.configuration, options_.max_mechanisms, options_.max_extended, 6);
+      if (options.empty()) break;
+      budget_ = std::max(budget_, evaluations_ + static_cast<long long>(options.size()) * options_.fast_screen_samples + 1500);
+      // Screen every way of growing the tree by one node on a few random placements.
+      std::vector<Candidate> screened;
+      for (const Configuration& c : options) {
+        const int n_new = gene_count(c.nodes.back());
+        std::vector<Genes> batch;
+        for (int s = 0; s < options_.fast_screen_samples; ++s) {
+          Genes g = current.genes;
+          const Genes extra = random_genes(n_new);
+          g.insert(g.end(), extra.begin(), extra.end());
+          batch.push_back(std::move(g));
+        }
+        const std::vector<Score> scores = evaluate(c, batch);
+        const size_t best = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
+        screened.push_back(Candidate{c, batch[best], scores[best]});
+      }
+      std::stable_sort(screened.begin(), screened.end(),
+                       [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+      Candidate grown;
+      for (int i = 0; i < options_.fast_refine_candidates && i < static_cast<int>(screened.size()); ++i) {
+        const Candidate& s = screened[i];
+        if (s.score.tier == 2) break;
+        std::vector<int> fresh;
+        const int first = s.configuration.gene_count() - gene_count(s.configuration.nodes.back());
+        for (int k = first; k < s.configuration.gene_count(); ++k) fresh.push_back(k);
+        Candidate refined = evolve(s.configuration, s.genes, fresh, false, 16, 10, 0.15);
+        refined = evolve(s.configuration, refined.genes, all_genes(s.configuration), false, 16, 6, 0.03);
+        if (grown.configuration.nodes.empty() || refined.score < grown.score) grown = refined;
+      }
+      if (grown.configuration.nodes.empty() || !(grown.score.tier <= current.score.tier &&
+                                                  grown.score.energy < current.score.energy - 1e-4))
+        break;
+      current = grown;
+    }
+    budget_ = evaluations_ + 600;
+    evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 20, 0.02);
+  }
+
+  void run_paper() {
+    // Every configuration, smallest first.
+    std::vector<Configuration> queue;
+    for (NodeType type : {NodeType::PM, NodeType::VM}) {
+      Configuration c;
+      c.nodes.push_back(NodeSpec{type, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+      queue.push_back(c);
+    }
+    std::set<std::string> seen;
+    const long long per_configuration =
+        static_cast<long long>(options_.ga_runs) * options_.ga_generations * options_.ga_population;
+    for (size_t i = 0; i < queue.size(); ++i) {
+      const Configuration c = queue[i];
+      if (!seen.insert(c.describe()).second) continue;
+      budget_ = evaluations_ + per_configuration;
+      genetic_algorithm(c);
+      for (Configuration& next : expansions(c, options_.max_mechanisms, options_.max_extended, 6))
+        queue.push_back(std::move(next));
+    }
+  }
+
+  // The paper's GA on integer genes, with good vertices frozen between runs.
+  void genetic_algorithm(const Configuration& c) {
+    const int n = c.gene_count();
+    const double levels = options_.ga_levels - 1;
+    auto quantise = [&](double g) { return std::round(std::clamp(g, 0.0, 1.0) * levels) / levels; };
+    std::vector<bool> frozen(static_cast<size_t>(n), false);
+    Candidate best;
+    for (int run = 0; run < options_.ga_runs; ++run) {
+      std::vector<Genes> population;
+      for (int i = 0; i < options_.ga_population; ++i) {
+        Genes g = random_genes(n);
+        for (int k = 0; k < n; ++k) g[k] = frozen[k] && !best.genes.empty() ? best.genes[k] : quantise(g[k]);
+        population.push_back(std::move(g));
+      }
+      std::vector<Score> scores = evaluate(c, population);
+      for (int generation = 1; generation < options_.ga_generations; ++generation) {
+        auto tournament = [&]() -> const Genes& {
+          const size_t a = pick(population.size());
+          const size_t b = pick(population.size());
+          return scores[a] < scores[b] ? population[a] : population[b];
+        };
+        std::vector<Genes> next;
+        while (static_cast<int>(next.size()) < options_.ga_population) {
+          Genes x = tournament(), y = tournament();
+          if (uniform() < options_.ga_crossover && n > 1) {
+            const int cut = 1 + static_cast<int>(pick(static_cast<size_t>(n - 1)));
+            for (int k = cut; k < n; ++k) std::swap(x[k], y[k]);
+          }
+          for (Genes* g : {&x, &y}) {
+            if (uniform() < options_.ga_mutation)
+              for (int k = 0; k < n; ++k)
+                if (!frozen[k]) (*g)[k] = quantise((*g)[k] + normal(0.1));
+            next.push_back(std::move(*g));
+          }
+        }
+        next.resize(static_cast<size_t>(options_.ga_population));
+        population = std::move(next);
+        scores = evaluate(c, population);
+      }
+      const size_t i = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
+      if (best.genes.empty() || scores[i] < best.score) best = Candidate{c, population[i], scores[i]};
+      if (options_.greedy_acceleration && best.score.tier == 0) freeze_good_vertices(c, best.genes, frozen);
+    }
+  }
+
+  // Section 4.2.2: a vertex is good when it lies on a pattern boundary in
+  // one state and, in the other, on that pattern's boundary or inside it
+  // (patches that flip) or hidden under other patches (patches that do
+  // not). The genes that place good vertices are frozen.
+  void freeze_good_vertices(const Configuration& c, const Genes& genes, std::vector<bool>& frozen) const {
+    Mechanism m;
+    try {
+      m = build_mechanism(decode(c, genes, space_), build_);
+    } catch (const Error&) {
+      return;
+    }
+    const EnergyModel& model = *search_model_;
+    const double tol = 1.5 * model.options().raster_mm;
+    const FlatLayout end_layout = flat_layout(m, FlatState::Transformed);
+    const VisibilityRaster end_view = visibility(end_layout, model.options().raster_mm, model.grid_bounds());
+    const std::vector<Pose> end = body_poses(m, 1.0);
+    auto good = [&](const Vec2& v, int patch) {
+      const Vec3 q3 = end[m.patches[patch].body] * lift(v);
+      const Vec2 q(q3.x(), q3.y());
+      const bool flips = end_layout.face[patch] < 0;
+      const bool edge0 = model.boundary_distance(0, v) <= tol;
+      const bool edge1 = model.boundary_distance(1, q) <= tol;
+      if (flips) return (edge0 && (edge1 || model.inside(1, q))) || (edge1 && model.inside(0, v));
+      const int col = static_cast<int>((q.x() - end_view.origin_mm.x()) / end_view.mm_per_px);
+      const int row = static_cast<int>((end_view.origin_mm.y() - q.y()) / end_view.mm_per_px);
+      const bool hidden = col >= 0 && row >= 0 && col < end_view.width && row < end_view.height &&
+                          end_view.at(col, row) != patch && end_view.at(col, row) >= 0;
+      return edge0 && hidden;
+    };
+    const std::vector<int> offsets = c.gene_offsets();
+    for (size_t i = 0; i < c.nodes.size(); ++i) {
+      const NodeSpec& spec = c.nodes[i];
+      if (spec.type == NodeType::EP) {
+        for (int v = 0; v < spec.ep_vertices; ++v) {
+          int patch = -1;
+          for (const Patch& p : m.patches)
+            if (p.node == static_cast<int>(i)) patch = p.id;
+          const std::vector<double>& params = decode(c, genes, space_).nodes[i].parameters;
+          if (patch >= 0 && good(Vec2(params[2 * v], params[2 * v + 1]), patch))
+            frozen[offsets[i] + 2 * v] = frozen[offsets[i] + 2 * v + 1] = true;
+        }
+        continue;
+      }
+      if (spec.type == NodeType::SM) continue;
+      // Hinge segment genes start after the line genes of each kind of node.
+      const int first = spec.parent < 0 ? (spec.type == NodeType::PM ? 4 : 5) : (spec.type == NodeType::PM ? 2 : 3);
+      for (const Hinge& h : m.hinges) {
+        if (h.node != static_cast<int>(i) || h.index == 0) continue;
+        if (good(h.line[0], h.patches[0]) && good(h.line[1], h.patches[0])) {
+          const int k = offsets[i] + first + 2 * (h.index - 1);
+          frozen[k] = frozen[k + 1] = true;
+        }
+      }
+    }
+  }
+
+  // The designs reported: the best of the distinct configurations, with the
+  // real energy (full motion checks, fine collision sampling).
+  std::vector<Solution> finalise() {
+    std::vector<Candidate> ranked;
+    for (const auto& entry : archive_) ranked.push_back(entry.second);
+    std::stable_sort(ranked.begin(), ranked.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+    std::vector<Solution> out;
+    std::vector<std::pair<Score, Solution>> checked;
+    const size_t keep = static_cast<size_t>(std::max(2 * options_.alternatives, 4));
+    for (size_t i = 0; i < ranked.size() && checked.size() < keep; ++i) {
+      if (ranked[i].score.tier == 2) break;
+      Solution s;
+      s.configuration = ranked[i].configuration;
+      s.genes = ranked[i].genes;
+      try {
+        s.tree = decode(s.configuration, s.genes, space_);
+        s.energy = final_model_->evaluate(build_mechanism(s.tree));
+      } catch (const Error&) {
+        continue;
+      }
+      checked.emplace_back(score_of(s.energy), std::move(s));
+    }
+    std::stable_sort(checked.begin(), checked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& entry : checked) {
+      if (static_cast<int>(out.size()) >= options_.alternatives) break;
+      out.push_back(std::move(entry.second));
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+SolveResult solve(const Pattern& source, const Pattern& target, const SolveOptions& options,
+                  const ProgressCallback& progress) {
+  options.validate();
+  return Search(source, target, options, progress).run();
+}
+
+}  // namespace popup
