@@ -6,7 +6,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 PYTHON_FILE := $(BUILD)/blender-python.txt
 DEMO_OUT ?= $(BUILD)/demo
 
-.PHONY: all deps build test test-native test-python demo examples clean
+.PHONY: all deps build test test-native test-python demo bench examples clean
 
 all: build
 
@@ -44,6 +44,11 @@ demo: build
 	  echo "$$name: $$(tail -n 1 $(DEMO_OUT)/$$name.check.txt)"; \
 	done
 	@echo "demo: simulated designs with their motion and check reports are in $(DEMO_OUT)/"
+
+# Solver speed and energy on the benchmark cases (the paper preset capped).
+PAPER_LIMIT ?= 60
+bench: build
+	@$$(cat $(PYTHON_FILE)) scripts/bench.py $(BUILD)/popup-book $(BUILD)/bench --paper-limit $(PAPER_LIMIT)
 
 # Regenerates the example designs from scripts/example_designs.py.
 examples: build

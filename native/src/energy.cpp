@@ -87,7 +87,7 @@ double EnergyModel::boundary_distance(int state, const Vec2& p) const {
   return k < 0 ? 1e300 : boundary_distance_[state][k];
 }
 
-EnergyTerms EnergyModel::evaluate(const Mechanism& m) const {
+EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
   EnergyTerms terms;
   double total_area = 0.0;
   for (const Patch& patch : m.patches)
@@ -119,21 +119,20 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m) const {
   VisibilityRaster rasters[2] = {visibility(layouts[0], options_.raster_mm, bounds_),
                                  visibility(layouts[1], options_.raster_mm, bounds_)};
 
-  double ea = 0.0, ec = 0.0;
-  for (int s = 0; s < 2; ++s) {
+  double ea = 0.0;
+  for (int st = 0; st < 2; ++st) {
     long redundant = 0, unrepresented = 0;
-    const std::vector<unsigned char>& mask = masks_[s];
+    const std::vector<unsigned char>& mask = masks_[st];
     for (size_t k = 0; k < mask.size(); ++k) {
-      const bool covered = rasters[s].patch[k] >= 0;
+      const bool covered = rasters[st].patch[k] >= 0;
       redundant += covered && !mask[k];
       unrepresented += !covered && mask[k];
     }
-    terms.redundant[s] = static_cast<double>(redundant) * cell;
-    terms.unrepresented[s] = static_cast<double>(unrepresented) * cell;
-    ea += options_.redundant_weight * terms.redundant[s] + (1.0 - options_.redundant_weight) * terms.unrepresented[s];
-    const Polygon2 outline = covered_outline(rasters[s]);
-    ec += outline.size() < 3 ? 1.0 : shape_context_cost(describe_shape(outline, options_.shape_context), outlines_[s]);
+    terms.redundant[st] = static_cast<double>(redundant) * cell;
+    terms.unrepresented[st] = static_cast<double>(unrepresented) * cell;
+    ea += options_.redundant_weight * terms.redundant[st] + (1.0 - options_.redundant_weight) * terms.unrepresented[st];
   }
+  terms.Ea = ea;
 
   // Flip term: material points visible at t = 0 (front up) whose patch ends
   // front up again and which are still visible there.
@@ -150,9 +149,24 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m) const {
       if (col >= 0 && col < last.width && row >= 0 && row < last.height && last.at(col, row) == p) ++same_side;
     }
   terms.Ef = static_cast<double>(same_side) * cell;
-  terms.Ea = ea;
+  const double ls = options_.shape_weight;
+  terms.E = ls * ea + (1.0 - ls) * terms.Ef;
+  if (terms.E >= give_up_at) {
+    terms.complete = false;
+    return terms;
+  }
+
+  double ec = 0.0;
+  for (int st = 0; st < 2; ++st) {
+    const Polygon2 outline = covered_outline(rasters[st]);
+    ec += outline.size() < 3 ? 1.0 : shape_context_cost(describe_shape(outline, options_.shape_context), outlines_[st]);
+  }
   terms.Ec = ec;
-  terms.E = options_.shape_weight * (ec + ea) + (1.0 - options_.shape_weight) * terms.Ef;
+  terms.E = ls * (ec + ea) + (1.0 - ls) * terms.Ef;
+  if (terms.E >= give_up_at) {
+    terms.complete = false;
+    return terms;
+  }
 
   terms.collision_free = true;
   if (options_.check_collisions) {

@@ -115,19 +115,20 @@ inline void add_shares(float* row, const Shares& ring, const Shares& sector, int
 }
 
 // Angle of (x, y) in [0, 1) turns, within about 2e-6 turn (1e-5 rad: far
-// below a bin's width), several times faster than std::atan2.
+// below a bin's width), several times faster than std::atan2. The octant is
+// folded in with copysign rather than branches, which random directions
+// would mispredict.
 inline float turns(float x, float y) {
   const float ax = std::abs(x), ay = std::abs(y);
-  const float big = std::max(ax, ay);
-  if (!(big > 0.0f)) return 0.0f;
-  const float t = std::min(ax, ay) / big, t2 = t * t;
-  // Abramowitz and Stegun 4.4.49, scaled from radians to turns.
+  const float t = std::min(ax, ay) / std::max(std::max(ax, ay), std::numeric_limits<float>::min());
+  const float t2 = t * t;
+  // Abramowitz and Stegun 4.4.49 for atan on [0, 1], scaled to turns.
   constexpr float to_turns = static_cast<float>(1.0 / (2.0 * kPi));
   float a = t * (0.9998660f + t2 * (-0.3302995f + t2 * (0.1801410f + t2 * (-0.0851330f + t2 * 0.0208351f)))) *
             to_turns;
-  if (ay > ax) a = 0.25f - a;
-  if (x < 0.0f) a = 0.5f - a;
-  if (y < 0.0f) a = 1.0f - a;
+  a = (0.125f - std::copysign(0.125f, ax - ay)) + std::copysign(a, ax - ay);  // ay > ax: a quarter less a
+  a = 0.25f + std::copysign(a - 0.25f, x);                                   // x < 0: a half less a
+  a = 0.5f + std::copysign(a - 0.5f, y);                                     // y < 0: a whole less a
   return a < 1.0f ? a : 0.0f;
 }
 
@@ -325,31 +326,41 @@ ShapeDescriptor describe_shape(const Polygon2& outline, const ShapeContextOption
   const int n = static_cast<int>(d.points.size());
   const int rings = options.radial_bins, sectors = options.angular_bins, bins = rings * sectors;
 
-  // Pair distances once; each unordered pair serves both directions.
-  std::vector<double> distance(static_cast<size_t>(n) * static_cast<size_t>(n - 1) / 2);
+  // Each unordered pair once: it serves both directions.
+  const size_t pairs = static_cast<size_t>(n) * static_cast<size_t>(n - 1) / 2;
+  Eigen::ArrayXf distance(pairs);
+  float* distance_of_pair = distance.data();
   double total = 0.0;
   size_t pair = 0;
-  for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j) total += distance[pair++] = (d.points[j] - d.points[i]).norm();
-  d.mean_distance = total / static_cast<double>(distance.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j, ++pair) {
+      const Vec2 delta = d.points[j] - d.points[i];
+      const double length = delta.norm();
+      total += length;
+      distance_of_pair[pair] = static_cast<float>(length);
+    }
+  }
+  d.mean_distance = total / static_cast<double>(pairs);
   if (!(d.mean_distance > 0.0)) throw Error("shape context: the outline's samples all coincide");
 
-  // Radial coordinate u = rings * log(r / inner) / log(outer / inner) with r
-  // the distance over the mean one; angular u = sectors * angle / (2 pi).
+  // Continuous bin coordinates: radial u = rings * log(r / inner) /
+  // log(outer / inner) with r the distance over the mean one (vectorised;
+  // -inf for coincident samples: innermost ring); angular u = sectors *
+  // angle / (2 pi).
   const float radial_scale = static_cast<float>(rings / std::log(options.outer_radius / options.inner_radius));
-  const double per_inner_distance = 1.0 / (options.inner_radius * d.mean_distance);
-  const float half_turn = 0.5f * static_cast<float>(sectors);
-  const float full_turn = static_cast<float>(sectors);
+  const float per_inner_distance = static_cast<float>(1.0 / (options.inner_radius * d.mean_distance));
+  const Eigen::ArrayXf radial = radial_scale * (distance * per_inner_distance).log();
+  const float full_turn = static_cast<float>(sectors), half_turn = 0.5f * full_turn;
   const bool soft = options.soft_bins;
 
+  const float* radial_of_pair = radial.data();
   std::vector<float> counts(static_cast<size_t>(n) * bins, 0.0f);  // row-major
   pair = 0;
   for (int i = 0; i < n; ++i) {
     float* row_i = &counts[static_cast<size_t>(i) * bins];
-    for (int j = i + 1; j < n; ++j) {
-      const float r = static_cast<float>(distance[pair++] * per_inner_distance);
+    for (int j = i + 1; j < n; ++j, ++pair) {
       Shares ring;
-      if (!radial_shares(r > 0.0f ? radial_scale * std::log(r) : -1.0f, rings, soft, ring)) continue;
+      if (!radial_shares(radial_of_pair[pair], rings, soft, ring)) continue;
       const Vec2 delta = d.points[j] - d.points[i];
       float forward = turns(static_cast<float>(delta.x()), static_cast<float>(delta.y())) * full_turn;
       if (forward >= full_turn) forward -= full_turn;
@@ -403,7 +414,7 @@ double shape_context_cost(const ShapeDescriptor& a, const ShapeDescriptor& b) {
   const float* a_columns = a.histograms.data();
   const float* b_columns = b.histograms.data();
   const float* b_sums = b.row_sums.data();
-  const int blocked = n - n % 4;
+  const int blocked = n - n % 8;
   for (int i = 0; i < n; ++i) {
     columns.clear();
     values.clear();
@@ -414,18 +425,19 @@ double shape_context_cost(const ShapeDescriptor& a, const ShapeDescriptor& b) {
     }
     const int nonzero = static_cast<int>(values.size());
     float* row = &cost[static_cast<size_t>(i) * n];
-    // Four samples of b at a time (Eigen's fixed-size packets), the sums
+    // Eight samples of b at a time (Eigen's fixed-size packets: two
+    // independent sums per packet width hide the adds' latency), the sums
     // kept in registers over a's bins.
-    for (int j = 0; j < blocked; j += 4) {
-      Eigen::Array4f chi = Eigen::Array4f::Zero(), visited = Eigen::Array4f::Zero();
+    for (int j = 0; j < blocked; j += 8) {
+      Eigen::Array<float, 8, 1> chi = Eigen::Array<float, 8, 1>::Zero(), visited = chi;
       for (int z = 0; z < nonzero; ++z) {
-        const Eigen::Map<const Eigen::Array4f> g(columns[z] + j);
+        const Eigen::Map<const Eigen::Array<float, 8, 1>> g(columns[z] + j);
         const float h = values[z];
         chi += (g - h).square() / (g + h);
         visited += g;
       }
-      const Eigen::Map<const Eigen::Array4f> sums(b_sums + j);
-      Eigen::Map<Eigen::Array4f>(row + j) = (0.5f * (chi + (sums - visited))).max(0.0f);
+      const Eigen::Map<const Eigen::Array<float, 8, 1>> sums(b_sums + j);
+      Eigen::Map<Eigen::Array<float, 8, 1>>(row + j) = (0.5f * (chi + (sums - visited))).max(0.0f);
     }
     for (int j = blocked; j < n; ++j) {
       float chi = 0.0f, visited = 0.0f;

@@ -56,10 +56,14 @@ struct Score {
   bool operator<(const Score& o) const { return tier != o.tier ? tier < o.tier : energy < o.energy; }
 };
 
+// An evaluation cut short ranks with the colliding ones: it could not have
+// beaten the bound it was given anyway.
 Score score_of(const EnergyTerms& e) {
   if (!e.valid) return Score{};
-  return Score{e.collision_free ? 0 : 1, e.E};
+  return Score{e.complete && e.collision_free ? 0 : 1, e.E};
 }
+
+constexpr double kNoBound = 1e300;
 
 struct Cancelled {};
 
@@ -169,11 +173,11 @@ class Search {
     last_report_ = Clock::now();
   }
 
-  Score evaluate_one(const Configuration& c, const Genes& genes, const EnergyModel& model,
-                     const BuildOptions& build) const {
+  Score evaluate_one(const Configuration& c, const Genes& genes, const EnergyModel& model, const BuildOptions& build,
+                     double bound) const {
     try {
       const Mechanism m = build_mechanism(decode(c, genes, space_), build);
-      return score_of(model.evaluate(m));
+      return score_of(model.evaluate(m, bound));
     } catch (const Error&) {
       return Score{};
     }
@@ -181,14 +185,15 @@ class Search {
 
   // Evaluates a batch on every core, in chunks small enough to report progress
   // and honour cancellation in time.
-  std::vector<Score> evaluate(const Configuration& c, const std::vector<Genes>& batch) {
+  // Designs that cannot beat `bound` are only known to be no better.
+  std::vector<Score> evaluate(const Configuration& c, const std::vector<Genes>& batch, double bound = kNoBound) {
     std::vector<Score> scores(batch.size());
     const size_t chunk = std::max<size_t>(8, 16 * threads_);
     for (size_t begin = 0; begin < batch.size(); begin += chunk) {
       const size_t end = std::min(batch.size(), begin + chunk);
       std::atomic<size_t> next{begin};
       auto work = [&] {
-        for (size_t i = next++; i < end; i = next++) scores[i] = evaluate_one(c, batch[i], *search_model_, build_);
+        for (size_t i = next++; i < end; i = next++) scores[i] = evaluate_one(c, batch[i], *search_model_, build_, bound);
       };
       std::vector<std::thread> pool;
       for (unsigned t = 1; t < threads_ && t < end - begin; ++t) pool.emplace_back(work);
@@ -246,7 +251,9 @@ class Search {
         children.push_back(std::move(g));
         child_parent.push_back(p);
       }
-      const std::vector<Score> child_scores = evaluate(c, children);
+      // A child only matters if it beats the worst parent kept.
+      const Score& worst = parent_scores.back();
+      const std::vector<Score> child_scores = evaluate(c, children, worst.tier == 0 ? worst.energy : kNoBound);
       int improved = 0;
       for (size_t i = 0; i < children.size(); ++i) improved += child_scores[i] < parent_scores[child_parent[i]];
       sigma *= improved * 5 > static_cast<int>(children.size()) ? 1.25 : 0.8;
@@ -268,7 +275,7 @@ class Search {
 
   void run_fast() {
     const int root_gens = options_.fast_root_generations;
-    budget_ = 2LL * 48 * root_gens + 6000;
+    budget_ = options_.fast_evaluation_budget;
     Candidate current;
     for (NodeType type : {NodeType::PM, NodeType::VM}) {
       Configuration c;
@@ -277,11 +284,12 @@ class Search {
       if (current.configuration.nodes.empty() || found.score < current.score) current = found;
     }
     current = evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 12, 0.05);
-    for (;;) {
+    budget_ = options_.fast_evaluation_budget;
+    // Grow while there is budget left (counted, not timed: same seed, same design).
+    while (evaluations_ < options_.fast_evaluation_budget) {
       std::vector<Configuration> options =
           expansions(current.configuration, options_.max_mechanisms, options_.max_extended, 6);
       if (options.empty()) break;
-      budget_ = std::max(budget_, evaluations_ + static_cast<long long>(options.size()) * options_.fast_screen_samples + 1500);
       // Screen every way of growing the tree by one node on a few random placements.
       std::vector<Candidate> screened;
       for (const Configuration& c : options) {
@@ -293,7 +301,8 @@ class Search {
           g.insert(g.end(), extra.begin(), extra.end());
           batch.push_back(std::move(g));
         }
-        const std::vector<Score> scores = evaluate(c, batch);
+        // Growing only matters where it beats the tree as it is.
+        const std::vector<Score> scores = evaluate(c, batch, current.score.tier == 0 ? current.score.energy : kNoBound);
         const size_t best = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
         screened.push_back(Candidate{c, batch[best], scores[best]});
       }
@@ -310,12 +319,14 @@ class Search {
         refined = evolve(s.configuration, refined.genes, all_genes(s.configuration), false, 16, 6, 0.03);
         if (grown.configuration.nodes.empty() || refined.score < grown.score) grown = refined;
       }
-      if (grown.configuration.nodes.empty() || !(grown.score.tier <= current.score.tier &&
-                                                  grown.score.energy < current.score.energy - 1e-4))
+      // A node must pay for itself: paper to cut and glue, and search time.
+      const double worth = std::max(options_.fast_min_gain, 0.01 * current.score.energy);
+      if (grown.configuration.nodes.empty() ||
+          !(grown.score.tier <= current.score.tier && grown.score.energy < current.score.energy - worth))
         break;
       current = grown;
     }
-    budget_ = evaluations_ + 600;
+    budget_ = evaluations_ + 480;
     evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 20, 0.02);
   }
 

@@ -191,6 +191,64 @@ TEST(ShapeContext, CostIsSymmetric) {
   }
 }
 
+// Chi-squared distance between row i of a and row j of b, in double.
+double chi_squared(const ShapeDescriptor& a, int i, const ShapeDescriptor& b, int j) {
+  double sum = 0.0;
+  for (int k = 0; k < a.histograms.cols(); ++k) {
+    const double h = a.histograms(i, k), g = b.histograms(j, k);
+    if (h + g > 0.0) sum += (h - g) * (h - g) / (h + g);
+  }
+  return 0.5 * sum;
+}
+
+TEST(ShapeContext, MatchingIsTheOptimalAssignment) {
+  // Few samples, so that every one-to-one matching can be tried.
+  ShapeContextOptions options;
+  options.samples = 8;
+  const std::vector<Polygon2> shapes{l_shape(), star(), triangle(), rotated_about_origin(l_shape(), 2.0),
+                                     ellipse(1.0, 2.0)};
+  for (size_t s = 0; s + 1 < shapes.size(); ++s) {
+    const ShapeDescriptor a = describe_shape(shapes[s], options), b = describe_shape(shapes[s + 1], options);
+    std::vector<int> order{0, 1, 2, 3, 4, 5, 6, 7};
+    double best = std::numeric_limits<double>::infinity();
+    do {
+      double total = 0.0;
+      for (int i = 0; i < 8; ++i) total += chi_squared(a, i, b, order[i]);
+      best = std::min(best, total / 8);
+    } while (std::next_permutation(order.begin(), order.end()));
+    EXPECT_NEAR(shape_context_cost(a, b), best, 1e-6) << s;
+  }
+}
+
+// The descriptor with its samples listed in another order.
+ShapeDescriptor reordered(const ShapeDescriptor& d, const std::vector<int>& order) {
+  ShapeDescriptor r = d;
+  r.nonzero_begin.assign(1, 0);
+  r.nonzero_bins.clear();
+  for (size_t i = 0; i < order.size(); ++i) {
+    r.points[i] = d.points[order[i]];
+    r.histograms.row(i) = d.histograms.row(order[i]);
+    r.row_sums(i) = d.row_sums(order[i]);
+    for (int k = 0; k < d.histograms.cols(); ++k)
+      if (r.histograms(i, k) > 0.0f) r.nonzero_bins.push_back(k);
+    r.nonzero_begin.push_back(static_cast<int>(r.nonzero_bins.size()));
+  }
+  return r;
+}
+
+TEST(ShapeContext, CostDoesNotDependOnTheSamplesOrder) {
+  const ShapeDescriptor a = describe_shape(l_shape()), b = describe_shape(ellipse(1.0, 1.4));
+  std::vector<int> order(100);
+  for (int i = 0; i < 100; ++i) order[i] = (37 * i + 11) % 100;  // a permutation: 37 is prime to 100
+  const double cost = shape_context_cost(a, b);
+  EXPECT_NEAR(shape_context_cost(a, reordered(b, order)), cost, 1e-6);
+  EXPECT_NEAR(shape_context_cost(reordered(a, order), b), cost, 1e-6);
+  // Matching samples by index would cost more.
+  double by_index = 0.0;
+  for (int i = 0; i < 100; ++i) by_index += chi_squared(a, i, b, i);
+  EXPECT_LT(cost, by_index / 100);
+}
+
 TEST(ShapeContext, CostChangesContinuouslyWithTheOutline) {
   // A small change of the outline gives a small change of the cost (no jump
   // when the start point moves or a sample crosses a bin edge). Measured:

@@ -47,6 +47,10 @@ struct EnergyTerms {
   double E = 0.0, Ec = 0.0, Ea = 0.0, Ef = 0.0;
   bool collision_free = false;
   bool valid = true;
+  // False when evaluation stopped early because the design could not beat
+  // the bound it was given: E is then a lower bound and the collision check
+  // (and perhaps Ec) was skipped.
+  bool complete = true;
   // Normalised areas behind Ea, per state: redundant |S \ U| and unrepresented |U \ S|.
   double redundant[2] = {0.0, 0.0};
   double unrepresented[2] = {0.0, 0.0};
@@ -59,7 +63,10 @@ class EnergyModel {
  public:
   EnergyModel(const Pattern& source, const Pattern& target, const EnergyOptions& options = {});
 
-  EnergyTerms evaluate(const Mechanism& mechanism) const;
+  // The cheap terms come first (areas and flip from two rasters), then the
+  // shape context, then collisions; evaluation stops as soon as the energy
+  // is known to be at least `give_up_at`.
+  EnergyTerms evaluate(const Mechanism& mechanism, double give_up_at = 1e300) const;
   const EnergyOptions& options() const { return options_; }
   // The frame and grid: [xmin, ymin, xmax, ymax] on the page.
   const Eigen::Vector4d& grid_bounds() const { return bounds_; }

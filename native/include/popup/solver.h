@@ -64,7 +64,9 @@ struct SolveOptions {
   // The fast search's effort.
   int fast_root_generations = 30;
   int fast_screen_samples = 10;
+  long long fast_evaluation_budget = 10000;  // growth stops once this many are spent
   int fast_refine_candidates = 3;
+  double fast_min_gain = 1e-3;  // the least energy a new node must save
 
   // Throws popup::Error naming the option and its allowed range.
   void validate() const;
