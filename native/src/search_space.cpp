@@ -97,19 +97,23 @@ void push_segments(std::vector<double>& p, const double* g, double lo, double hi
   }
 }
 
+// Roots are placed so that both flat states sit around the page centre: a
+// PM covers [0, a + b] across its first hinge at t = 0 and [-b, a] at
+// t = 1, so its line goes a/2 before the centre it is given.
 std::vector<double> decode_root(const NodeSpec& spec, const double* g, double size) {
   std::vector<double> p;
   if (spec.type == NodeType::PM) {
-    p = {360.0 * g[0], size * (1.2 * g[1] - 0.6), 2.0 + g[2] * size, 0.0};
-    p[3] = p[2] + 2.0 + g[3] * size;
-    push_segments(p, g + 4, -0.7 * size, 0.7 * size);
+    const double d2 = 2.0 + g[2] * 0.5 * size, d3 = d2 + 2.0 + g[3] * 0.5 * size;
+    const double centre = size * (0.6 * g[1] - 0.3);
+    p = {360.0 * g[0], centre - 0.5 * (d3 - d2), d2, d3};
+    push_segments(p, g + 4, -0.5 * size, 0.5 * size);
   } else {
     double beta = 90.0 * (2.0 * g[3] - 1.0);
     if (std::abs(beta) < 3.0) beta = beta < 0 ? -3.0 : 3.0;
     const double alpha_max = std::min(120.0, 170.0 - std::abs(beta));
     const double alpha = (beta < 0 ? -1.0 : 1.0) * (3.0 + g[4] * (alpha_max - 3.0));
-    p = {size * (1.6 * g[0] - 0.8), size * (1.6 * g[1] - 0.8), 360.0 * g[2], beta, alpha};
-    push_segments(p, g + 5, 0.0, 1.2 * size);
+    p = {size * (g[0] - 0.5), size * (g[1] - 0.5), 360.0 * g[2], beta, alpha};
+    push_segments(p, g + 5, 0.0, 0.75 * size);
   }
   return p;
 }

@@ -127,8 +127,8 @@ inline float turns(float x, float y) {
   float a = t * (0.9998660f + t2 * (-0.3302995f + t2 * (0.1801410f + t2 * (-0.0851330f + t2 * 0.0208351f)))) *
             to_turns;
   a = (0.125f - std::copysign(0.125f, ax - ay)) + std::copysign(a, ax - ay);  // ay > ax: a quarter less a
-  a = 0.25f + std::copysign(a - 0.25f, x);                                   // x < 0: a half less a
-  a = 0.5f + std::copysign(a - 0.5f, y);                                     // y < 0: a whole less a
+  a = 0.25f - std::copysign(0.25f - a, x);                                   // x < 0: a half less a
+  a = 0.5f - std::copysign(0.5f - a, y);                                     // y < 0: a whole less a
   return a < 1.0f ? a : 0.0f;
 }
 

@@ -1,0 +1,147 @@
+// The paper's energy on cases worked out by hand. pm_root without its tab
+// covers x in [-50, 50] and y in [-40, 40] at t = 0, y in [-70, 10] at t = 1;
+// its patches add up to 16000 mm^2 (T1 5000, T2 3000, T3 5000, T4 3000).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <opencv2/imgcodecs.hpp>
+
+#include "popup/energy.h"
+#include "support.h"
+
+namespace popup {
+namespace {
+
+constexpr double kPatchArea = 16000.0;
+
+// A 200 x 200 px picture covering [-100, 100] mm on a 210 mm page (1 mm per
+// px), opaque where `inside` holds at the pixel centre.
+std::string picture(const std::string& name, const std::function<bool(double, double)>& inside) {
+  cv::Mat image(200, 200, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+  for (int row = 0; row < 200; ++row)
+    for (int col = 0; col < 200; ++col)
+      if (inside(col + 0.5 - 100.0, 100.0 - (row + 0.5))) image.at<cv::Vec4b>(row, col) = cv::Vec4b(40, 90, 200, 255);
+  const std::string path = ::testing::TempDir() + "/" + name + ".png";
+  cv::imwrite(path, image);
+  return path;
+}
+
+struct Fixture {
+  Pattern source, target;
+  Fixture(const std::function<bool(double, double)>& s, const std::function<bool(double, double)>& t, const char* tag) {
+    source = load_pattern(picture(std::string(tag) + "_source", s));
+    target = load_pattern(picture(std::string(tag) + "_target", t));
+    PageOptions page;
+    page.margin_mm = 5.0;
+    place_on_page(source, target, page);
+  }
+};
+
+Mechanism bare(const std::string& example) {
+  LinkageTree tree = testing::example(example).tree;
+  tree.pull_tab.enabled = false;
+  return build_mechanism(tree);
+}
+
+EnergyOptions fine() {
+  EnergyOptions o;
+  o.raster_mm = 0.25;
+  o.collision.max_step_mm = 0.5;
+  return o;
+}
+
+auto rectangle(double x0, double y0, double x1, double y1) {
+  return [=](double x, double y) { return x >= x0 && x <= x1 && y >= y0 && y <= y1; };
+}
+
+TEST(Energy, MatchingShapesCostNoArea) {
+  const Fixture f(rectangle(-50, -40, 50, 40), rectangle(-50, -70, 50, 10), "same");
+  const EnergyTerms e = EnergyModel(f.source, f.target, fine()).evaluate(bare("pm_root"));
+  ASSERT_TRUE(e.valid && e.complete && e.collision_free);
+  EXPECT_NEAR(e.Ea, 0.0, 0.002);
+  for (int s = 0; s < 2; ++s) {
+    EXPECT_NEAR(e.redundant[s], 0.0, 0.002);
+    EXPECT_NEAR(e.unrepresented[s], 0.0, 0.002);
+  }
+  EXPECT_LT(e.Ec, 0.02);
+}
+
+TEST(Energy, DiskAgainstRectangleGivesTheAreasComputedByHand) {
+  // Source: a disk of radius 50 at the origin against the rectangle
+  // |x| <= 50, |y| <= 40: the rectangle loses two caps beyond |y| = 40.
+  const double cap = 2500.0 * std::acos(0.8) - 40.0 * 30.0;
+  const double disk = kPi * 2500.0;
+  const Fixture f([](double x, double y) { return x * x + y * y <= 2500.0; }, rectangle(-50, -70, 50, 10), "disk");
+  const EnergyTerms e = EnergyModel(f.source, f.target, fine()).evaluate(bare("pm_root"));
+  ASSERT_TRUE(e.valid && e.complete);
+  const double unrepresented = 2.0 * cap / kPatchArea;
+  const double redundant = (8000.0 - (disk - 2.0 * cap)) / kPatchArea;
+  EXPECT_NEAR(e.unrepresented[0], unrepresented, 0.004);
+  EXPECT_NEAR(e.redundant[0], redundant, 0.004);
+  EXPECT_NEAR(e.unrepresented[1], 0.0, 0.002);
+  EXPECT_NEAR(e.redundant[1], 0.0, 0.002);
+  EXPECT_NEAR(e.Ea, 0.1 * redundant + 0.9 * unrepresented, 0.004);
+  EXPECT_NEAR(e.E, 0.4 * (e.Ec + e.Ea) + 0.6 * e.Ef, 1e-12);
+}
+
+TEST(Energy, FlipTermPenalisesTheCouplerThatShowsTheSameFaceTwice) {
+  // T2 shows its front at t = 0 and flips; T4 shows its back at t = 1; the
+  // coupler T3 shows its front in both states over all of its 5000 mm^2.
+  const Fixture f(rectangle(-50, -40, 50, 40), rectangle(-50, -70, 50, 10), "flip");
+  const EnergyTerms e = EnergyModel(f.source, f.target, fine()).evaluate(bare("pm_root"));
+  EXPECT_NEAR(e.Ef, 5000.0 / kPatchArea, 0.005);
+}
+
+TEST(Energy, RockersThatFlipAreNotPenalised) {
+  // A VM root's visible patches: the flip term is the area of patches seen
+  // front up in both states, never more than the coupler's share.
+  const Fixture f(rectangle(-95, -95, 95, 95), rectangle(-95, -95, 95, 95), "vm");
+  const Mechanism m = bare("vm_root");
+  const EnergyTerms e = EnergyModel(f.source, f.target, fine()).evaluate(m);
+  ASSERT_TRUE(e.valid);
+  double total = 0.0, coupler = 0.0;
+  for (const Patch& p : m.patches) {
+    total += std::abs(signed_area(p.polygon));
+    if (p.node == 0 && p.index == 3) coupler = std::abs(signed_area(p.polygon));
+  }
+  EXPECT_GT(e.Ef, 0.0);
+  EXPECT_LE(e.Ef, coupler / total + 0.005);
+}
+
+TEST(Energy, CollidingDesignsScoreAboveEveryCollisionFreeOne) {
+  const Fixture f(rectangle(-60, -60, 60, 60), rectangle(-60, -90, 60, 30), "collide");
+  LinkageTree tree = read_design(testing::fixture_path("coupler_crossing")).tree;
+  tree.pull_tab.enabled = false;
+  const EnergyModel model(f.source, f.target, fine());
+  const EnergyTerms colliding = model.evaluate(build_mechanism(tree));
+  EXPECT_FALSE(colliding.collision_free);
+  EXPECT_GE(colliding.E, kCollisionPenalty);
+  const EnergyTerms free = model.evaluate(bare("pm_root"));
+  EXPECT_TRUE(free.collision_free);
+  EXPECT_LT(free.E, colliding.E);
+}
+
+TEST(Energy, StopsEarlyOnlyWhenTheBoundCannotBeBeaten) {
+  const Fixture f(rectangle(-50, -40, 50, 40), rectangle(-50, -70, 50, 10), "bound");
+  const EnergyModel model(f.source, f.target, fine());
+  const EnergyTerms full = model.evaluate(bare("pm_root"));
+  const EnergyTerms cut = model.evaluate(bare("pm_root"), 0.5 * full.E);
+  EXPECT_FALSE(cut.complete);
+  EXPECT_LE(cut.E, full.E + 1e-12);
+  EXPECT_GE(cut.E, 0.5 * full.E);
+  const EnergyTerms loose = model.evaluate(bare("pm_root"), 2.0 * full.E);
+  EXPECT_TRUE(loose.complete);
+  EXPECT_DOUBLE_EQ(loose.E, full.E);
+}
+
+TEST(Energy, DesignsLeavingThePicturesFrameAreInvalid) {
+  // Small pictures: the 100 mm wide root reaches far outside their frame.
+  const Fixture f(rectangle(-20, -20, 20, 20), rectangle(-20, -20, 20, 20), "small");
+  const EnergyTerms e = EnergyModel(f.source, f.target, fine()).evaluate(bare("pm_root"));
+  EXPECT_FALSE(e.valid);
+  EXPECT_GE(e.E, kInvalidEnergy);
+}
+
+}  // namespace
+}  // namespace popup

@@ -1,0 +1,216 @@
+// The optimiser: option checks, determinism, progress and cancellation,
+// ranked alternatives, and the encoding it searches.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "popup/error.h"
+#include "popup/solver.h"
+#include "support.h"
+
+namespace popup {
+namespace {
+
+// Small pictures keep the searches short: a disk and a triangle, 96 px.
+struct Pictures {
+  Pattern disk, triangle;
+  Pictures() {
+    cv::Mat a(96, 96, CV_8UC4, cv::Scalar(0, 0, 0, 0)), b = a.clone();
+    cv::circle(a, {48, 48}, 38, cv::Scalar(30, 60, 220, 255), cv::FILLED);
+    const std::vector<cv::Point> tri{{10, 86}, {86, 86}, {48, 14}};
+    cv::fillConvexPoly(b, tri, cv::Scalar(200, 120, 20, 255));
+    const std::string pa = ::testing::TempDir() + "/solver_disk.png", pb = ::testing::TempDir() + "/solver_triangle.png";
+    cv::imwrite(pa, a);
+    cv::imwrite(pb, b);
+    disk = load_pattern(pa);
+    triangle = load_pattern(pb);
+    place_on_page(disk, triangle, PageOptions{});
+  }
+};
+
+const Pictures& pictures() {
+  static const Pictures p;
+  return p;
+}
+
+SolveOptions quick() {
+  SolveOptions o;
+  o.max_mechanisms = 2;
+  o.max_extended = 2;
+  o.fast_root_generations = 6;
+  o.fast_screen_samples = 3;
+  o.fast_refine_candidates = 1;
+  o.fast_evaluation_budget = 1500;
+  o.search_raster_mm = 3.0;
+  o.final_raster_mm = 2.0;
+  o.final_collision_step_mm = 1.0;
+  o.threads = 1;
+  return o;
+}
+
+void expect_rejected(SolveOptions o, const std::string& fragment) {
+  try {
+    o.validate();
+    FAIL() << "accepted options that should fail with: " << fragment;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(Solver, OptionsAreValidated) {
+  SolveOptions o;
+  EXPECT_NO_THROW(o.validate());
+  o.max_mechanisms = 0;
+  expect_rejected(o, "max mechanisms must be from 1 to 5");
+  o = SolveOptions{};
+  o.max_mechanisms = 6;
+  expect_rejected(o, "max mechanisms");
+  o = SolveOptions{};
+  o.max_extended = 13;
+  expect_rejected(o, "max extended patches must be from 0 to 12");
+  o = SolveOptions{};
+  o.alternatives = 0;
+  expect_rejected(o, "alternatives");
+  o = SolveOptions{};
+  o.time_limit_s = -1;
+  expect_rejected(o, "time limit");
+  EXPECT_THROW(preset_from_string("slow"), Error);
+  EXPECT_EQ(preset_from_string("paper"), Preset::Paper);
+}
+
+TEST(Solver, SameSeedSameDesignWhateverTheThreads) {
+  SolveOptions one = quick();
+  SolveOptions two = quick();
+  two.threads = 2;
+  const SolveResult a = solve(pictures().disk, pictures().triangle, one);
+  const SolveResult b = solve(pictures().disk, pictures().triangle, two);
+  ASSERT_FALSE(a.solutions.empty());
+  ASSERT_EQ(a.solutions.size(), b.solutions.size());
+  EXPECT_EQ(a.stats.evaluations, b.stats.evaluations);
+  for (size_t i = 0; i < a.solutions.size(); ++i) {
+    EXPECT_EQ(a.solutions[i].configuration.describe(), b.solutions[i].configuration.describe());
+    EXPECT_EQ(a.solutions[i].tree.encode(), b.solutions[i].tree.encode());
+    EXPECT_DOUBLE_EQ(a.solutions[i].energy.E, b.solutions[i].energy.E);
+  }
+  SolveOptions other = quick();
+  other.seed = 7;
+  const SolveResult c = solve(pictures().disk, pictures().triangle, other);
+  ASSERT_FALSE(c.solutions.empty());
+  EXPECT_NE(a.solutions[0].tree.encode(), c.solutions[0].tree.encode());
+}
+
+TEST(Solver, ReportsRankedCollisionFreeDesignsWithTheirRealEnergy) {
+  SolveOptions o = quick();
+  o.alternatives = 3;
+  const SolveResult r = solve(pictures().disk, pictures().triangle, o);
+  ASSERT_GE(r.solutions.size(), 2u);
+  EXPECT_LE(r.solutions.size(), 3u);
+  for (size_t i = 0; i < r.solutions.size(); ++i) {
+    const Solution& s = r.solutions[i];
+    EXPECT_TRUE(s.energy.collision_free);
+    EXPECT_TRUE(s.energy.complete);
+    EXPECT_LE(s.configuration.mechanism_count(), o.max_mechanisms);
+    EXPECT_LE(s.configuration.extended_count(), o.max_extended);
+    if (i > 0) {
+      EXPECT_LE(r.solutions[i - 1].energy.E, s.energy.E);
+      EXPECT_NE(r.solutions[i - 1].configuration.describe(), s.configuration.describe());
+    }
+    // The energy reported is the design's own, recomputed from scratch.
+    EnergyOptions e;
+    e.raster_mm = o.final_raster_mm;
+    e.collision.max_step_mm = o.final_collision_step_mm;
+    const EnergyTerms again = EnergyModel(pictures().disk, pictures().triangle, e).evaluate(build_mechanism(s.tree));
+    EXPECT_NEAR(again.E, s.energy.E, 1e-12);
+  }
+}
+
+TEST(Solver, ProgressIsReportedAndCancellationKeepsTheBestSoFar) {
+  SolveOptions o = quick();
+  std::vector<Progress> seen;
+  const SolveResult all = solve(pictures().disk, pictures().triangle, o, [&](const Progress& p) {
+    seen.push_back(p);
+    return true;
+  });
+  ASSERT_GE(seen.size(), 10u);
+  for (size_t i = 1; i < seen.size(); ++i) {
+    EXPECT_GE(seen[i].evaluations, seen[i - 1].evaluations);
+    EXPECT_LE(seen[i].best_energy, seen[i - 1].best_energy);
+    EXPECT_GE(seen[i].fraction, 0.0);
+    EXPECT_LE(seen[i].fraction, 1.0);
+  }
+  EXPECT_FALSE(all.stats.cancelled);
+  int calls = 0;
+  const SolveResult cut = solve(pictures().disk, pictures().triangle, o, [&](const Progress&) { return ++calls < 4; });
+  EXPECT_TRUE(cut.stats.cancelled);
+  EXPECT_EQ(calls, 4);
+  EXPECT_LT(cut.stats.evaluations, all.stats.evaluations);
+  EXPECT_FALSE(cut.solutions.empty());
+}
+
+TEST(Solver, PaperPresetRunsThePublishedGeneticAlgorithm) {
+  SolveOptions o = quick();
+  o.preset = Preset::Paper;
+  o.ga_runs = 2;
+  o.ga_generations = 3;
+  o.ga_population = 24;
+  o.max_mechanisms = 1;
+  o.max_extended = 1;
+  const SolveResult r = solve(pictures().disk, pictures().triangle, o);
+  // Roots first, then every one-node larger tree: each gets runs x generations x population.
+  EXPECT_EQ(r.stats.evaluations % (2 * 3 * 24), 0);
+  EXPECT_GE(r.stats.configurations, 2);
+  ASSERT_FALSE(r.solutions.empty());
+  EXPECT_TRUE(r.solutions.front().energy.collision_free);
+}
+
+TEST(SearchSpace, RandomGenesMostlyDecodeIntoValidDesigns) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  SearchSpace space;
+  space.size_mm = 150.0;
+  for (NodeType root : {NodeType::PM, NodeType::VM}) {
+    Configuration c;
+    c.nodes.push_back(NodeSpec{root, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+    c.nodes.push_back(NodeSpec{NodeType::EP, 0, LinkageKind::Extended, 0, 3, 0, false, 6});
+    EXPECT_EQ(c.gene_count(), root == NodeType::PM ? 24 : 25);
+    int valid = 0;
+    for (int i = 0; i < 200; ++i) {
+      std::vector<double> genes(static_cast<size_t>(c.gene_count()));
+      for (double& g : genes) g = u(rng);
+      try {
+        const LinkageTree tree = decode(c, genes, space);  // throws when the root is invalid
+        EXPECT_EQ(tree.parameter_count(), c.gene_count());
+        build_mechanism(tree);
+        ++valid;
+      } catch (const Error&) {
+      }
+    }
+    EXPECT_GT(valid, 60) << to_string(root);
+  }
+}
+
+TEST(SearchSpace, ExpansionsRespectTheLimitsAndTheLinkageRules) {
+  Configuration c;
+  c.nodes.push_back(NodeSpec{NodeType::PM, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+  const std::vector<Configuration> next = expansions(c, 5, 12);
+  int eps = 0, slides = 0, children = 0;
+  for (const Configuration& e : next) {
+    const NodeSpec& n = e.nodes.back();
+    eps += n.type == NodeType::EP;
+    slides += n.type == NodeType::SM;
+    if (n.type == NodeType::PM || n.type == NodeType::VM) {
+      ++children;
+      const bool folded = n.parent_hinge == 1 || n.parent_hinge == 3;
+      EXPECT_EQ(folded, n.linkage != LinkageKind::Opposite) << e.describe();
+    }
+  }
+  EXPECT_EQ(eps, 4);
+  EXPECT_EQ(slides, 12);
+  EXPECT_GT(children, 0);
+  EXPECT_TRUE(expansions(c, 1, 0).empty());
+  for (const Configuration& e : expansions(c, 1, 12)) EXPECT_EQ(e.nodes.back().type, NodeType::EP);
+}
+
+}  // namespace
+}  // namespace popup
