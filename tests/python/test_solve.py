@@ -1,0 +1,130 @@
+"""`popup-book solve` and the module's solve: two pictures in, a checked
+design out; every bad option and bad picture refused with a message."""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, load, run_cli, write_png_rgba
+
+PICTURES = ROOT / "blend_samples" / "pictures"
+# Small, quick searches: the benchmark measures the real ones.
+QUICK = ["--max-mechanisms", "2", "--max-extended", "2", "--seed", "3"]
+
+
+@pytest.fixture(scope="module")
+def solved(cli, tmp_path_factory):
+    out = tmp_path_factory.mktemp("solve") / "design.json"
+    done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", out, *QUICK)
+    return out, done
+
+
+def test_solve_writes_a_checked_design(solved, cli):
+    out, done = solved
+    assert done.returncode == 0, done.stderr
+    assert "collision-free" in done.stdout
+    design = load(out)
+    assert design["format"] == "popup-book/design"
+    energy = design["energy"]
+    assert energy["collision_free"] is True
+    assert energy["E"] == pytest.approx(0.4 * (energy["Ec"] + energy["Ea"]) + 0.6 * energy["Ef"])
+    assert 0 < energy["E"] < 1
+    for name in ("source", "target"):
+        bounds = design["patterns"][name]["bounds"]
+        assert bounds[0] < bounds[2] and bounds[1] < bounds[3]
+        assert pytest.approx(bounds[0]) == -bounds[2]  # centred on the page
+    assert design["patterns"]["source"]["path"].endswith("disk.png")
+    assert len(design["motion"]["t"]) >= 64
+    types = [n["type"] for n in design["linkage_tree"]["nodes"]]
+    assert sum(t != "EP" for t in types) <= 2 and types.count("EP") <= 2
+    stats = design["solve"]
+    assert stats["evaluations"] > 100 and stats["preset"] == "fast"
+    assert stats["cancelled"] is False
+    assert run_cli(cli, "check", out).returncode == 0
+
+
+def test_alternatives_are_ranked_and_distinct(solved):
+    design = load(solved[0])
+    alternatives = design["alternatives"]
+    assert 1 <= len(alternatives) <= 2
+    energies = [design["energy"]["E"]] + [a["energy"]["E"] for a in alternatives]
+    assert energies == sorted(energies)
+    configurations = [design["solve"]["configuration"]] + [a["configuration"] for a in alternatives]
+    assert len(set(configurations)) == len(configurations)
+
+
+def test_same_seed_same_design(solved, cli, tmp_path):
+    again = tmp_path / "again.json"
+    assert run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", again, *QUICK,
+                   "--threads", "1").returncode == 0
+    a, b = load(solved[0]), load(again)
+    assert a["linkage_tree"] == b["linkage_tree"]
+    assert a["energy"] == b["energy"]
+    assert a["solve"]["evaluations"] == b["solve"]["evaluations"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--preset", "slow"], "--preset takes fast or paper"),
+    (["--max-mechanisms", "0"], "--max-mechanisms takes a whole number from 1 to 5"),
+    (["--max-mechanisms", "6"], "from 1 to 5"),
+    (["--max-extended", "13"], "--max-extended takes a whole number from 0 to 12"),
+    (["--alternatives", "0"], "--alternatives"),
+    (["--threads", "0"], "--threads"),
+    (["--time-limit", "0"], "--time-limit takes a positive number"),
+    (["--page-size", "210"], "--page-size takes WxH"),
+    (["--page-size", "axb"], "--page-size takes a positive number"),
+    (["--seed", "-1"], "--seed"),
+    (["--frobnicate"], "unknown option"),
+])
+def test_bad_options_are_refused(cli, tmp_path, args, message):
+    out = tmp_path / "x.json"
+    done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", out, *args)
+    assert done.returncode == 2
+    assert message in done.stderr
+    assert not out.exists()
+
+
+def test_one_picture_or_no_output_is_a_usage_error(cli, tmp_path):
+    assert run_cli(cli, "solve", PICTURES / "disk.png", "-o", tmp_path / "x.json").returncode == 2
+    done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png")
+    assert done.returncode == 2 and "-o" in done.stderr
+
+
+def test_bad_pictures_are_refused_saying_which(cli, tmp_path):
+    out = tmp_path / "x.json"
+    missing = run_cli(cli, "solve", tmp_path / "nope.png", PICTURES / "triangle.png", "-o", out)
+    assert missing.returncode == 1 and "nope.png" in missing.stderr and "no such file" in missing.stderr
+    text = tmp_path / "text.png"
+    text.write_text("not a picture")
+    junk = run_cli(cli, "solve", PICTURES / "disk.png", text, "-o", out)
+    assert junk.returncode == 1 and "text.png" in junk.stderr and "not a picture" in junk.stderr
+    noise = tmp_path / "noise.png"
+    rgba = np.random.default_rng(0).integers(0, 256, (64, 64, 4), dtype=np.uint8)
+    rgba[..., 3] = 255
+    write_png_rgba(noise, rgba)
+    opaque = run_cli(cli, "solve", noise, PICTURES / "disk.png", "-o", out)
+    assert opaque.returncode == 1 and "transparency" in opaque.stderr
+    empty = tmp_path / "empty.png"
+    write_png_rgba(empty, np.zeros((64, 64, 4), dtype=np.uint8))
+    nothing = run_cli(cli, "solve", empty, PICTURES / "disk.png", "-o", out)
+    assert nothing.returncode == 1 and "no shape" in nothing.stderr
+    assert not out.exists()
+
+
+def test_module_solve_reports_progress_and_cancels(native):
+    seen = []
+
+    def progress(fraction, best):
+        seen.append((fraction, best))
+        return len(seen) < 5
+
+    design = json.loads(native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), max_mechanisms=2,
+                                     max_extended=1, threads=1, progress=progress))
+    assert len(seen) == 5
+    assert all(0.0 <= f <= 1.0 for f, _ in seen)
+    assert design["solve"]["cancelled"] is True
+    assert design["energy"]["E"] > 0
+    with pytest.raises(native.PopupError, match="max mechanisms"):
+        native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), max_mechanisms=9)
+    with pytest.raises(native.PopupError, match="unknown preset"):
+        native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), preset="slow")
