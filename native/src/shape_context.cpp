@@ -135,10 +135,11 @@ inline float turns(float x, float y) {
 // Minimum-cost perfect matching of an n x n cost matrix (row-major), by the
 // algorithm of Jonker and Volgenant (1987), O(n^3): column reduction and
 // reduction transfer assign most rows cheaply, then a shortest augmenting
-// path (Dijkstra on reduced costs) assigns each row left. (Their augmenting
+// path (Dijkstra on reduced costs) assigns each row left. Their augmenting
 // row reduction is left out: on these matrices it crept along in thousands
-// of tiny steps and made the whole three times slower.) Only column prices v are kept: a matched row's reduced costs
-// c(i, j) - v[j] are smallest at its column. Returns the column of each row.
+// of tiny steps and made matching two to three times slower. Only column
+// prices v are kept: a matched row's reduced costs c(i, j) - v[j] are
+// smallest at its column. Returns the column of each row.
 std::vector<int> optimal_assignment(const std::vector<float>& cost_matrix, int n) {
   const double infinity = std::numeric_limits<double>::infinity();
   auto cost = [&](int row, int column) {
@@ -400,8 +401,12 @@ double shape_context_cost(const ShapeDescriptor& a, const ShapeDescriptor& b) {
     throw Error("shape context: the two descriptors were made with different options");
   const int n = static_cast<int>(a.histograms.rows());
   const int bins = static_cast<int>(a.histograms.cols());
-  if (n == 0 || b.histograms.rows() != n || b.histograms.cols() != bins || a.row_sums.size() != n ||
-      b.row_sums.size() != n || a.nonzero_begin.size() != static_cast<size_t>(n) + 1)
+  auto consistent = [&](const ShapeDescriptor& d) {
+    return d.histograms.rows() == n && d.histograms.cols() == bins && d.row_sums.size() == n &&
+           d.nonzero_begin.size() == static_cast<size_t>(n) + 1 &&
+           d.nonzero_bins.size() == static_cast<size_t>(d.nonzero_begin.back());
+  };
+  if (n == 0 || bins == 0 || !consistent(a) || !consistent(b))
     throw Error("shape context: a descriptor is empty or inconsistent (make it with describe_shape)");
 
   // chi2(h, g) = 1/2 sum_k (h_k - g_k)^2 / (h_k + g_k). Over the bins where

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <thread>
@@ -456,29 +457,47 @@ class Search {
   // real energy (full motion checks, fine collision sampling).
   std::vector<Solution> finalise() {
     std::vector<Candidate> ranked;
-    for (const auto& entry : archive_) ranked.push_back(entry.second);
+    for (const auto& entry : archive_)
+      if (entry.second.score.tier < 2) ranked.push_back(entry.second);
     std::stable_sort(ranked.begin(), ranked.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
-    std::vector<Solution> out;
-    std::vector<std::pair<Score, Solution>> checked;
-    const size_t keep = static_cast<size_t>(std::max(2 * options_.alternatives, 4));
-    for (size_t i = 0; i < ranked.size() && checked.size() < keep; ++i) {
-      if (ranked[i].score.tier == 2) break;
-      Solution s;
-      s.configuration = ranked[i].configuration;
-      s.genes = ranked[i].genes;
-      try {
-        s.tree = decode(s.configuration, s.genes, space_);
-        s.energy = final_model_->evaluate(build_mechanism(s.tree));
-      } catch (const Error&) {
-        continue;
+    ranked.resize(std::min(ranked.size(), static_cast<size_t>(std::max(2 * options_.alternatives, 4))));
+    std::vector<std::optional<Solution>> checked(ranked.size());
+    // A few at a time on every core, reporting in between; a cancel stops
+    // here once at least one design has its real energy.
+    for (size_t begin = 0; begin < ranked.size(); begin += threads_) {
+      const size_t end = std::min(ranked.size(), begin + threads_);
+      std::vector<std::thread> pool;
+      for (size_t i = begin; i < end; ++i)
+        pool.emplace_back([&, i] {
+          Solution s;
+          s.configuration = ranked[i].configuration;
+          s.genes = ranked[i].genes;
+          try {
+            s.tree = decode(s.configuration, s.genes, space_);
+            s.energy = final_model_->evaluate(build_mechanism(s.tree));
+            checked[i] = std::move(s);
+          } catch (const Error&) {
+          }
+        });
+      for (std::thread& t : pool) t.join();
+      const bool have_one = std::any_of(checked.begin(), checked.begin() + static_cast<long>(end),
+                                        [](const auto& c) { return c.has_value(); });
+      if (progress_ && !cancelled_) {
+        Progress p;
+        p.fraction = 1.0;
+        p.best_energy = best_.score.energy;
+        p.evaluations = evaluations_;
+        p.seconds = elapsed();
+        if (!progress_(p)) cancelled_ = true;
       }
-      checked.emplace_back(score_of(s.energy), std::move(s));
+      if (cancelled_ && have_one) break;
     }
-    std::stable_sort(checked.begin(), checked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (auto& entry : checked) {
-      if (static_cast<int>(out.size()) >= options_.alternatives) break;
-      out.push_back(std::move(entry.second));
-    }
+    std::vector<Solution> out;
+    for (auto& c : checked)
+      if (c) out.push_back(std::move(*c));
+    std::stable_sort(out.begin(), out.end(),
+                     [](const Solution& a, const Solution& b) { return score_of(a.energy) < score_of(b.energy); });
+    if (static_cast<int>(out.size()) > options_.alternatives) out.resize(static_cast<size_t>(options_.alternatives));
     return out;
   }
 };
