@@ -12,7 +12,7 @@ option(POPUP_BUILD_TESTS "Build the C++ unit tests" ON)
 option(POPUP_BUILD_PYTHON "Build the Python module for Blender" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs shape)
 find_package(nlohmann_json 3 REQUIRED)
 
 # Our own code compiles without warnings; third-party headers are SYSTEM.
@@ -51,7 +51,8 @@ if(POPUP_BUILD_TESTS)
   enable_testing()
   file(GLOB POPUP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/native/*.cpp)
   add_executable(popup_tests ${POPUP_TEST_SOURCES})
-  target_link_libraries(popup_tests PRIVATE popup_core GTest::gtest GTest::gtest_main)
+  # opencv_shape only for a test that compares our shape context with OpenCV's.
+  target_link_libraries(popup_tests PRIVATE popup_core opencv_shape GTest::gtest GTest::gtest_main)
   target_compile_options(popup_tests PRIVATE ${POPUP_WARNINGS})
   target_compile_definitions(popup_tests PRIVATE
     POPUP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -33,6 +33,7 @@ def counts(tree):
 
 def run_case(binary, out_dir, name, source, target, preset, paper_limit):
     out = out_dir / f"{name}.{preset}.json"
+    out.unlink(missing_ok=True)
     cmd = [binary, "solve", str(PICTURES / f"{source}.png"), str(PICTURES / f"{target}.png"), "-o", str(out),
            "--preset", preset, "--seed", "1"]
     if preset == "paper":

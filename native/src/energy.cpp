@@ -156,10 +156,15 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
     return terms;
   }
 
+  // An outline too thin to describe (a sliver of a few cells) matches nothing.
   double ec = 0.0;
   for (int st = 0; st < 2; ++st) {
     const Polygon2 outline = covered_outline(rasters[st]);
-    ec += outline.size() < 3 ? 1.0 : shape_context_cost(describe_shape(outline, options_.shape_context), outlines_[st]);
+    try {
+      ec += outline.size() < 3 ? 1.0 : shape_context_cost(describe_shape(outline, options_.shape_context), outlines_[st]);
+    } catch (const Error&) {
+      ec += 1.0;
+    }
   }
   terms.Ec = ec;
   terms.E = ls * (ec + ea) + (1.0 - ls) * terms.Ef;

@@ -460,11 +460,16 @@ class Search {
     for (const auto& entry : archive_)
       if (entry.second.score.tier < 2) ranked.push_back(entry.second);
     std::stable_sort(ranked.begin(), ranked.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
-    ranked.resize(std::min(ranked.size(), static_cast<size_t>(std::max(2 * options_.alternatives, 4))));
+    // Designs that fail the full checks drop out; look a little further down
+    // the ranking for enough that pass.
+    const size_t wanted = static_cast<size_t>(std::max(2 * options_.alternatives, 4));
+    ranked.resize(std::min(ranked.size(), 4 * wanted));
     std::vector<std::optional<Solution>> checked(ranked.size());
     // A few at a time on every core, reporting in between; a cancel stops
     // here once at least one design has its real energy.
     for (size_t begin = 0; begin < ranked.size(); begin += threads_) {
+      if (static_cast<size_t>(std::count_if(checked.begin(), checked.end(), [](const auto& c) { return c.has_value(); })) >= wanted)
+        break;
       const size_t end = std::min(ranked.size(), begin + threads_);
       std::vector<std::thread> pool;
       for (size_t i = begin; i < end; ++i)

@@ -12,9 +12,7 @@
 
 #include "popup/error.h"
 
-#if defined(POPUP_HAVE_OPENCV_SHAPE)
 #include <opencv2/shape.hpp>
-#endif
 
 namespace popup {
 namespace {
@@ -308,7 +306,6 @@ TEST(ShapeContext, DegenerateInputThrows) {
             std::string::npos);
 }
 
-#if defined(POPUP_HAVE_OPENCV_SHAPE)
 double opencv_cost(const Polygon2& a, const Polygon2& b) {
   auto points = [](const Polygon2& p) {
     std::vector<cv::Point2f> out;
@@ -333,11 +330,6 @@ TEST(ShapeContext, OrdersPairsAsOpenCVDoes) {
   }
   EXPECT_EQ(opencv_cost(disk(), disk()), 0.0);
 }
-#else
-TEST(ShapeContext, OrdersPairsAsOpenCVDoes) {
-  GTEST_SKIP() << "built without opencv_shape (define POPUP_HAVE_OPENCV_SHAPE and link -lopencv_shape)";
-}
-#endif
 
 }  // namespace
 }  // namespace popup
