@@ -28,6 +28,17 @@ inline const std::vector<std::string>& example_names() {
   return names;
 }
 
+// The message of the popup::Error that `statement` throws ("" when none).
+template <typename F>
+std::string error_message(F statement) {
+  try {
+    statement();
+  } catch (const Error& error) {
+    return error.what();
+  }
+  return "";
+}
+
 // The patch of a node by its index T1..T4 (0 for EP and slide patches).
 inline const Patch& patch_of(const Mechanism& m, int node, int index) {
   for (const Patch& p : m.patches)

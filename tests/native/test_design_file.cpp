@@ -19,13 +19,9 @@ json simulated(const std::string& name) {
 }
 
 void expect_refused(const json& j, const std::string& fragment) {
-  try {
-    design_from_json(j, "test.json");
-    FAIL() << "accepted a file that should fail with: " << fragment;
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    EXPECT_EQ(std::string(e.what()).rfind("test.json: ", 0), 0u) << e.what();
-  }
+  const std::string message = testing::error_message([&] { design_from_json(j, "test.json"); });
+  EXPECT_NE(message.find(fragment), std::string::npos) << "wanted: " << fragment << "\ngot: " << message;
+  EXPECT_EQ(message.rfind("test.json: ", 0), 0u) << message;
 }
 
 TEST(DesignFile, RoundTripKeepsEverything) {
@@ -65,12 +61,7 @@ TEST(DesignFile, FileOnDiskRoundTrip) {
   EXPECT_EQ(to_json(back), to_json(d));
   EXPECT_THROW(read_design(::testing::TempDir() + "/no_such_design.json"), Error);
   std::ofstream(path) << "{ not json";
-  try {
-    read_design(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("not valid JSON"), std::string::npos);
-  }
+  EXPECT_NE(testing::error_message([&] { read_design(path); }).find("not valid JSON"), std::string::npos);
 }
 
 TEST(DesignFile, BadFilesAreRefusedSayingWhere) {

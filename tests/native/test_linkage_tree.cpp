@@ -64,12 +64,8 @@ TEST(LinkageTree, EncodeDecodeRoundTrip) {
 }
 
 void expect_structure_error(const LinkageTree& tree, const std::string& fragment) {
-  try {
-    tree.validate_structure();
-    FAIL() << "accepted a tree that should fail with: " << fragment;
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
+  const std::string message = testing::error_message([&] { tree.validate_structure(); });
+  EXPECT_NE(message.find(fragment), std::string::npos) << "wanted: " << fragment << "\ngot: " << message;
 }
 
 TEST(LinkageTree, StructureRulesAreEnforced) {

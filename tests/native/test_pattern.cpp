@@ -15,22 +15,14 @@
 #include <unistd.h>
 
 #include "popup/error.h"
+#include "support.h"
 
 namespace popup {
 namespace {
 
 namespace fs = std::filesystem;
 
-// The message of the popup::Error that `statement` throws ("" when none).
-template <typename F>
-std::string error_message(F statement) {
-  try {
-    statement();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "";
-}
+using testing::error_message;
 
 class PatternTest : public ::testing::Test {
  protected:

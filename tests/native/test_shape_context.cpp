@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "popup/error.h"
+#include "support.h"
 
 #include <opencv2/shape.hpp>
 
@@ -52,16 +53,7 @@ Polygon2 rotated_about_origin(const Polygon2& p, double angle) {
   return q;
 }
 
-// The message of the popup::Error that `statement` throws ("" when none).
-template <typename F>
-std::string error_message(F statement) {
-  try {
-    statement();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "";
-}
+using testing::error_message;
 
 TEST(ShapeContext, SampleContourSpreadsExactlyNPointsEvenly) {
   const std::vector<Vec2> points = sample_contour(square(), 100);

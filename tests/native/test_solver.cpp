@@ -49,13 +49,9 @@ SolveOptions quick() {
   return o;
 }
 
-void expect_rejected(SolveOptions o, const std::string& fragment) {
-  try {
-    o.validate();
-    FAIL() << "accepted options that should fail with: " << fragment;
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
+void expect_rejected(const SolveOptions& o, const std::string& fragment) {
+  const std::string message = testing::error_message([&] { o.validate(); });
+  EXPECT_NE(message.find(fragment), std::string::npos) << "wanted: " << fragment << "\ngot: " << message;
 }
 
 TEST(Solver, OptionsAreValidated) {

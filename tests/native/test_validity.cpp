@@ -16,12 +16,8 @@ void expect_invalid(const std::string& name, const std::function<void(LinkageTre
                     const std::string& fragment) {
   LinkageTree tree = testing::example(name).tree;
   edit(tree);
-  try {
-    build_mechanism(tree);
-    FAIL() << name << ": accepted a design that should fail with: " << fragment;
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
+  const std::string message = testing::error_message([&] { build_mechanism(tree); });
+  EXPECT_NE(message.find(fragment), std::string::npos) << name << ": wanted " << fragment << "\ngot: " << message;
 }
 
 TEST(Validity, ExamplesAreValid) {
