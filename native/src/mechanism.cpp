@@ -123,21 +123,17 @@ class Builder {
                 "): " + message);
   }
 
-  int add_patch(PatchRole role, int node, int index, Polygon2 polygon, int body, int glued_to, bool check = true) {
+  int add_patch(PatchRole role, int node, int index, Polygon2 polygon, int body, int glued_to) {
     polygon = remove_duplicate_vertices(polygon, 1e-9);
     if (signed_area(polygon) < 0) std::reverse(polygon.begin(), polygon.end());
     const std::string name = index > 0 ? "patch T" + std::to_string(index) : "its patch";
-    if (check) {
-      if (polygon.size() < 3 || !is_simple(polygon, 1e-9))
-        fail(node, name + " is degenerate or self-intersecting");
-      if (std::abs(signed_area(polygon)) < options_.min_patch_area_mm2)
-        fail(node, name + " has an area of " + fmt(std::abs(signed_area(polygon))) + " mm^2, below the minimum " +
-                       fmt(options_.min_patch_area_mm2));
-      for (size_t k = 0; k < polygon.size(); ++k)
-        if ((polygon[(k + 1) % polygon.size()] - polygon[k]).norm() < options_.min_edge_mm &&
-            polygon.size() > 3)
-          fail(node, name + " has an edge shorter than " + fmt(options_.min_edge_mm) + " mm");
-    }
+    if (polygon.size() < 3 || !is_simple(polygon, 1e-9)) fail(node, name + " is degenerate or self-intersecting");
+    if (std::abs(signed_area(polygon)) < options_.min_patch_area_mm2)
+      fail(node, name + " has an area of " + fmt(std::abs(signed_area(polygon))) + " mm^2, below the minimum " +
+                     fmt(options_.min_patch_area_mm2));
+    for (size_t k = 0; k < polygon.size(); ++k)
+      if ((polygon[(k + 1) % polygon.size()] - polygon[k]).norm() < options_.min_edge_mm)
+        fail(node, name + " has an edge shorter than " + fmt(options_.min_edge_mm) + " mm");
     Patch patch;
     patch.id = static_cast<int>(m_.patches.size());
     patch.role = role;
@@ -194,8 +190,8 @@ class Builder {
 
   // Adds T1..T4 and h1..h4 of a four-bar whose lines are known; T1 and T2
   // may be glued onto existing patches (a hinge linkage).
-  int add_four_bar(FourBar bar, int node, PatchRole role, const std::array<std::array<double, 2>, 4>& seg,
-                   int t1_glued_to, int t2_glued_to) {
+  void add_four_bar(FourBar bar, int node, PatchRole role, const std::array<std::array<double, 2>, 4>& seg,
+                    int t1_glued_to, int t2_glued_to) {
     std::array<Vec2, 4> starts, ends;
     for (int k = 0; k < 4; ++k) {
       starts[k] = bar.hinge_lines[k].at(seg[k][0]);
@@ -218,7 +214,6 @@ class Builder {
       node_bar_[node] = static_cast<int>(m_.four_bars.size()) - 1;
       node_patches_[node] = ids;
     }
-    return static_cast<int>(m_.four_bars.size()) - 1;
   }
 
   void build_root(int node) {
@@ -242,10 +237,11 @@ class Builder {
       set_vm_lines(bar, apex, Vec2(std::cos(phi1), std::sin(phi1)), beta, alpha);
       add_four_bar(bar, node, PatchRole::Mechanism, segments(node, p, 5, true), -1, -1);
     }
-    // T2 is laid on the side of h1 given by its normal; turning it about h1
-    // by a positive angle then lifts it to +z.
+    // Turning about h1 by a positive angle lifts the side its normal points
+    // to; T2 must rise off the page, whichever side of h1 it lies on.
     m_.root_bar = 0;
-    m_.four_bars[0].lift_sign = 1.0;
+    const Line2& h1 = m_.four_bars[0].hinge_lines[0];
+    m_.four_bars[0].lift_sign = h1.signed_distance(centroid(m_.patches[node_patches_[node][1]].polygon)) > 0 ? 1.0 : -1.0;
   }
 
   static void set_vm_lines(FourBar& bar, const Vec2& apex, const Vec2& u1, double beta, double alpha) {

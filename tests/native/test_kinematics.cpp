@@ -103,6 +103,26 @@ TEST(VFold, RootFollowerIsAtTheClosedFormAngle) {
   EXPECT_NEAR(rad2deg(follower), 78.2, 0.05);
 }
 
+TEST(VFold, AFanTurningClockwiseStillRisesFromThePage) {
+  // vm_root mirrored: its fan turns clockwise from h1.
+  LinkageTree tree = example("vm_root").tree;
+  std::vector<double>& p = tree.nodes[0].parameters;
+  p[2] = 180.0 - p[2];
+  p[3] = -p[3];
+  p[4] = -p[4];
+  const Mechanism m = build_mechanism(tree);
+  for (double t : {0.01, 0.25, 0.5, 0.75, 0.99}) {
+    const std::vector<Pose> poses = patch_poses(m, t);
+    double lowest = 0.0;
+    for (const Patch& patch : m.patches)
+      for (const Vec2& v : patch.polygon) lowest = std::min(lowest, (poses[patch.id] * lift(v)).z());
+    EXPECT_GT(lowest, -1e-9) << "t = " << t;
+  }
+  EXPECT_NEAR(rad2deg(std::abs(signed_angle_about(body_poses(m, 0.5)[m.four_bars[0].bodies[3]],
+                                                  lift(m.four_bars[0].hinge_lines[3].direction)))),
+              78.2, 0.05);
+}
+
 TEST(VFold, CouplerTurnsAboutTheApexByTwiceAngleH1H2) {
   const Design d = example("vm_root");
   const Mechanism& m = d.mechanism;
