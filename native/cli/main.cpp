@@ -235,7 +235,7 @@ int solve_command(int argc, char** argv) {
   auto last_line = std::chrono::steady_clock::now();
   const popup::SolveResult result = popup::solve(source, target, options, [&](const popup::Progress& p) {
     const auto now = std::chrono::steady_clock::now();
-    if (terminal || now - last_line > std::chrono::seconds(5)) {
+    if (now - last_line > (terminal ? std::chrono::milliseconds(200) : std::chrono::milliseconds(5000))) {
       last_line = now;
       std::fprintf(stderr, "%s%5.1f%%  best E %.4f  %lld evaluations  %.1f s%s", terminal ? "\r" : "",
                    100.0 * p.fraction, p.best_energy, p.evaluations, p.seconds, terminal ? "   " : "\n");

@@ -133,7 +133,8 @@ class Search {
   BuildOptions build_;
   unsigned threads_ = 1;
   long long evaluations_ = 0;
-  long long budget_ = 1;
+  long long budget_ = 1;  // evaluations planned so far
+  double fraction_ = 0.0;
   bool cancelled_ = false, timed_out_ = false;
   std::set<std::string> configurations_;
   // The best design of every configuration searched, and the best overall.
@@ -156,9 +157,12 @@ class Search {
   void report() {
     const double fraction_by_work = std::min(1.0, static_cast<double>(evaluations_) / static_cast<double>(budget_));
     const double fraction_by_time = options_.time_limit_s > 0 ? std::min(1.0, elapsed() / options_.time_limit_s) : 0.0;
+    // The plan grows as the search goes (more configurations, a last polish):
+    // never report going backwards.
+    fraction_ = std::max({fraction_, fraction_by_work, fraction_by_time});
     if (progress_) {
       Progress p;
-      p.fraction = std::max(fraction_by_work, fraction_by_time);
+      p.fraction = fraction_;
       p.best_energy = best_.configuration.nodes.empty() ? kInvalidEnergy : best_.score.energy;
       p.evaluations = evaluations_;
       p.seconds = elapsed();
@@ -285,7 +289,6 @@ class Search {
       if (current.configuration.nodes.empty() || found.score < current.score) current = found;
     }
     current = evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 12, 0.05);
-    budget_ = options_.fast_evaluation_budget;
     // Grow while there is budget left (counted, not timed: same seed, same design).
     while (evaluations_ < options_.fast_evaluation_budget) {
       std::vector<Configuration> options =
@@ -340,15 +343,16 @@ class Search {
       queue.push_back(c);
     }
     std::set<std::string> seen;
+    budget_ = static_cast<long long>(options_.ga_runs) * options_.ga_generations * options_.ga_population * 2;
     const long long per_configuration =
         static_cast<long long>(options_.ga_runs) * options_.ga_generations * options_.ga_population;
     for (size_t i = 0; i < queue.size(); ++i) {
       const Configuration c = queue[i];
       if (!seen.insert(c.describe()).second) continue;
-      budget_ = evaluations_ + per_configuration;
       genetic_algorithm(c);
       for (Configuration& next : expansions(c, options_.max_mechanisms, options_.max_extended, 6))
         queue.push_back(std::move(next));
+      budget_ = per_configuration * static_cast<long long>(queue.size());
     }
   }
 

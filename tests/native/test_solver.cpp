@@ -132,6 +132,7 @@ TEST(Solver, ProgressIsReportedAndCancellationKeepsTheBestSoFar) {
   for (size_t i = 1; i < seen.size(); ++i) {
     EXPECT_GE(seen[i].evaluations, seen[i - 1].evaluations);
     EXPECT_LE(seen[i].best_energy, seen[i - 1].best_energy);
+    EXPECT_GE(seen[i].fraction, seen[i - 1].fraction);
     EXPECT_GE(seen[i].fraction, 0.0);
     EXPECT_LE(seen[i].fraction, 1.0);
   }
