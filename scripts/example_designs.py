@@ -151,6 +151,12 @@ def broken(b):
     nodes = [root("PM", PM_ROOT)]
     child(nodes, "PM", 0, "inner", [15, 75, -30, 30, -30, 30, -30, 30, -30, 30], parent_hinge=1, host_patch=1)
     out["coupler_crossing"] = nodes
+    # A V-fold inside the root's first fold whose coupler reaches under the
+    # root's coupler: the two couplers cross only in the middle of the motion.
+    nodes = [root("PM", PM_ROOT)]
+    child(nodes, "VM", 0, "inner", [-50, 15, 25, 10, 90, 10, 120, 10, 120, 10, 70], parent_hinge=1, host_patch=1,
+          reverse=False)
+    out["couplers_crossing"] = nodes
     # A supplemental child beyond the ground's first hinge: the extension of
     # T2 it rides on swings below the page.
     nodes = [root("PM", PM_ROOT)]

@@ -44,6 +44,21 @@ TEST(Collision, CouplerCrossingARockerIsCaught) {
   EXPECT_FALSE(find_collisions(d.mechanism, coarse).collision_free);
 }
 
+TEST(Collision, CouplersCrossingOnlyMidMotionAreCaught) {
+  const Design d = read_design(testing::fixture_path("couplers_crossing"));
+  const CollisionReport r = find_collisions(d.mechanism);
+  ASSERT_FALSE(r.collision_free);
+  const int root_t3 = testing::patch_of(d.mechanism, 0, 3).id;
+  const int child_t3 = testing::patch_of(d.mechanism, 1, 3).id;
+  ASSERT_TRUE(reports_pair(r, root_t3, child_t3)) << r.describe(d.mechanism);
+  for (const Collision& c : r.collisions) {
+    if (c.patches[0] != root_t3 || c.patches[1] != child_t3) continue;
+    // Clear of each other near both flat states: only the sampling in between sees it.
+    EXPECT_GT(c.first_t, 0.1);
+    EXPECT_LT(c.last_t, 0.6);
+  }
+}
+
 TEST(Collision, ChildSweepingUnderThePageIsCaughtOnlyWithThePageOption) {
   const Design d = read_design(testing::fixture_path("under_page"));
   CollisionOptions options;
