@@ -19,8 +19,13 @@ std::vector<std::vector<bool>> exempt_body_pairs(const Mechanism& m) {
     exempt[ba][bb] = exempt[bb][ba] = true;
   };
   for (const Hinge& h : m.hinges) mark(h.patches[0], h.patches[1]);
-  for (const Slit& s : m.slits) mark(s.patch, s.slide_patch);
   return exempt;
+}
+
+bool slit_pair(const Mechanism& m, int a, int b) {
+  for (const Slit& s : m.slits)
+    if ((s.patch == a && s.slide_patch == b) || (s.patch == b && s.slide_patch == a)) return true;
+  return false;
 }
 
 namespace {
@@ -44,14 +49,16 @@ Box box_of(const Vec3* points, size_t n) {
 using Triangle = std::array<Vec3, 3>;
 
 // Shrinks a triangle towards its incentre so that every edge moves inwards
-// by `by`; returns false when the triangle is too thin to keep.
+// by `by`, or by half its inradius if it is thinner than that (a sliver still
+// takes part); returns false only for a degenerate triangle.
 bool erode(Triangle& tri, double by) {
   const double a = (tri[1] - tri[2]).norm(), b = (tri[2] - tri[0]).norm(), c = (tri[0] - tri[1]).norm();
   const double perimeter = a + b + c;
   const double area = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).norm();
   if (perimeter <= 0) return false;
   const double inradius = 2.0 * area / perimeter;
-  if (inradius <= by) return false;
+  if (inradius <= 0) return false;
+  by = std::min(by, 0.5 * inradius);
   const Vec3 incentre = (a * tri[0] + b * tri[1] + c * tri[2]) / perimeter;
   const double scale = (inradius - by) / inradius;
   for (Vec3& v : tri) v = incentre + scale * (v - incentre);
@@ -124,8 +131,9 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
   sampling.min_samples = options.min_samples;
   sampling.max_step_mm = options.max_step_mm;
   sampling.max_samples = options.max_samples;
-  const std::vector<double> ts = adaptive_samples(m, sampling);
+  const std::vector<double> ts = adaptive_samples(m, sampling, &report.largest_step_mm);
   report.samples = static_cast<int>(ts.size());
+  report.step_bound_met = report.largest_step_mm <= options.max_step_mm;
 
   std::map<std::pair<int, int>, Collision> found;
   auto record = [&](int a, int b, double t) {
@@ -153,7 +161,8 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
     }
     for (size_t i = 0; i < n; ++i) {
       for (size_t j = i + 1; j < n; ++j) {
-        if (exempt[m.patches[i].body][m.patches[j].body]) continue;
+        if (exempt[m.patches[i].body][m.patches[j].body] || slit_pair(m, static_cast<int>(i), static_cast<int>(j)))
+          continue;
         if (!boxes[i].overlaps(boxes[j], 0.0)) continue;
         bool hit = false;
         for (const auto& ti : triangles[i]) {
@@ -177,7 +186,7 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
   for (const auto& entry : found) report.collisions.push_back(entry.second);
   std::sort(report.collisions.begin(), report.collisions.end(),
             [](const Collision& a, const Collision& b) { return a.first_t < b.first_t; });
-  report.collision_free = report.collisions.empty();
+  report.collision_free = report.collisions.empty() && (report.step_bound_met || !options.require_step_bound);
   return report;
 }
 
@@ -194,6 +203,9 @@ std::string CollisionReport::describe(const Mechanism& m) const {
   for (const Collision& c : collisions)
     out << name(c.patches[0]) << " passes through " << name(c.patches[1]) << " for t in [" << c.first_t << ", "
         << c.last_t << "]\n";
+  if (!step_bound_met)
+    out << "the motion was sampled with steps up to " << largest_step_mm
+        << " mm (the sample limit was reached): collisions are not ruled out\n";
   return out.str();
 }
 

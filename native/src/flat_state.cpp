@@ -16,6 +16,21 @@ namespace {
 constexpr double kNearFlat = 1e-4;
 constexpr double kGlueStep = 1e-9;
 
+// How far a glued piece sits from its body's plane, towards the front: its
+// host's offset and half a step more per level, so that a piece glued on a
+// glued piece stays between that piece and what it is glued on.
+double glue_offset(const Mechanism& m, int patch) {
+  double offset = 0.0, step = kGlueStep;
+  std::vector<int> chain;
+  for (int p = patch; p >= 0 && m.patches[p].glued_to >= 0 && chain.size() < m.patches.size(); p = m.patches[p].glued_to)
+    chain.push_back(p);
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+    offset += step * m.patches[*it].glued_side;
+    step *= 0.5;
+  }
+  return offset;
+}
+
 }  // namespace
 
 FlatLayout flat_layout(const Mechanism& m, FlatState state) {
@@ -35,7 +50,7 @@ FlatLayout flat_layout(const Mechanism& m, FlatState state) {
     layout.face.push_back(end[patch.body].linear()(2, 2) >= 0 ? 1 : -1);
     // The patch's plane near the flat state, as a height over the page.
     const Vec3 point = near[patch.body] * lift(patch.polygon[0]);
-    const double glue = kGlueStep * patch.glued_side * (normal.z() >= 0 ? 1.0 : -1.0);
+    const double glue = glue_offset(m, patch.id) * (normal.z() >= 0 ? 1.0 : -1.0);
     const double nz = normal.z();
     layout.height.emplace_back(point.z() + (normal.x() * point.x() + normal.y() * point.y()) / nz + glue,
                                -normal.x() / nz, -normal.y() / nz);

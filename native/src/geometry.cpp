@@ -66,20 +66,6 @@ bool is_simple(const Polygon2& polygon, double tolerance) {
   return std::abs(signed_area(polygon)) > tolerance * tolerance;
 }
 
-bool is_convex(const Polygon2& polygon) {
-  const size_t n = polygon.size();
-  if (n < 3) return false;
-  int sign = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double c = cross(polygon[(i + 1) % n] - polygon[i], polygon[(i + 2) % n] - polygon[(i + 1) % n]);
-    if (std::abs(c) < 1e-12) continue;
-    const int s = c > 0 ? 1 : -1;
-    if (sign != 0 && s != sign) return false;
-    sign = s;
-  }
-  return sign != 0;
-}
-
 bool contains(const Polygon2& polygon, const Vec2& point) {
   bool inside = false;
   const size_t n = polygon.size();

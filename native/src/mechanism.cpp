@@ -27,19 +27,6 @@ PatchRole patch_role_from_string(const std::string& name) {
   throw Error("unknown patch role '" + name + "' (expected ground, tab, mechanism, extended or slide)");
 }
 
-double Mechanism::total_patch_area() const {
-  double area = 0.0;
-  for (const Patch& patch : patches) area += std::abs(signed_area(patch.polygon));
-  return area;
-}
-
-double Mechanism::radius() const {
-  double r = 0.0;
-  for (const Patch& patch : patches)
-    for (const Vec2& v : patch.polygon) r = std::max(r, v.norm());
-  return r;
-}
-
 namespace {
 
 // The two hinges of each patch of a four-bar: T1 (h1, h4), T2 (h1, h2),
@@ -416,7 +403,7 @@ class Builder {
     const FourBar& root = m_.four_bars[m_.root_bar];
     const Line2& h4 = root.hinge_lines[3];
     const Hinge root_h4 = m_.hinges[parent_hinge_id(0, 4)];
-    const Polygon2& t4 = m_.patches[node_patches_[0][3]].polygon;
+    const Polygon2 t4 = m_.patches[node_patches_[0][3]].polygon;  // a copy: building the tab adds patches
     const double host_side = h4.signed_distance(centroid(t4)) > 0 ? 1.0 : -1.0;
     // How far T4 reaches from h4, and how far the whole design does.
     double t4_depth = 1e300, design_depth = 0.0;
@@ -440,6 +427,11 @@ class Builder {
       params.push_back(centre + half);
     }
     build_child(-1, NodeType::PM, 0, 4, 4, LinkageKind::Opposite, false, params);
+    // Its T1 is glued under the root's T4: it must lie on it.
+    const Patch& tab_t1 = m_.patches[m_.patches.size() - 4];
+    const double on_t4 = intersection_area_with_convex(tab_t1.polygon, t4);
+    if (on_t4 < 0.99 * std::abs(signed_area(tab_t1.polygon)))
+      fail(-1, "it does not fit under the root's T4 (make T4 wider along h4 or the tab narrower)");
   }
 
   // A glued patch lies on the face of its host towards which its own

@@ -163,7 +163,8 @@ double max_displacement(const std::vector<Vec3>& a, const std::vector<Vec3>& b) 
 
 }  // namespace
 
-std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options) {
+std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options,
+                                     double* largest_step_mm) {
   const int n = std::max(2, options.min_samples);
   std::vector<double> ts(static_cast<size_t>(n));
   std::vector<std::vector<Vec3>> positions(ts.size());
@@ -190,6 +191,11 @@ std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOpt
     }
     ts.swap(next_t);
     positions.swap(next_positions);
+  }
+  if (largest_step_mm) {
+    *largest_step_mm = 0.0;
+    for (size_t i = 0; i + 1 < ts.size(); ++i)
+      *largest_step_mm = std::max(*largest_step_mm, max_displacement(positions[i], positions[i + 1]));
   }
   return ts;
 }

@@ -207,18 +207,26 @@ std::vector<double> decode_slide(const NodeSpec& spec, const double* g, double s
 }
 
 // An EP as a star around the middle of its host, in the host's bilinear
-// coordinates (u along its first hinge, v across to its second): it can
-// reach past the host's ends but never across its hinge lines.
+// coordinates (u along its hinges, v across from the first to the second):
+// it can reach past the host's ends but never across its hinge lines, nor,
+// on a V-fold, past the apex (where the hinge rays end).
 std::vector<double> decode_extended(const NodeSpec& spec, const double* g, const Mechanism& layout) {
   const int* hinges = kPatchHinges[spec.host_patch - 1];
   const Hinge& a = hinge_of(layout, spec.parent, hinges[0]);
   const Hinge& b = hinge_of(layout, spec.parent, hinges[1]);
+  double u_min = -0.5;
+  const FourBar& bar = bar_of(layout, spec.parent);
+  if (bar.type == NodeType::VM) {
+    const Vec2& apex = bar.hinge_lines[0].point;
+    for (const Hinge* h : {&a, &b})
+      u_min = std::max(u_min, -(h->line[0] - apex).norm() / (h->line[1] - h->line[0]).norm() + 0.02);
+  }
   std::vector<double> p;
   const int n = spec.ep_vertices;
   for (int k = 0; k < n; ++k) {
     const double angle = 2.0 * kPi * (k + 0.8 * (g[2 * k] - 0.5)) / n;
     const double radius = 0.15 + 0.85 * g[2 * k + 1];
-    const double u = 0.5 + radius * std::cos(angle);
+    const double u = std::max(u_min, 0.5 + radius * std::cos(angle));
     const double v = std::clamp(0.5 + 0.5 * radius * std::sin(angle), 0.02, 0.98);
     const Vec2 pa = a.line[0] + u * (a.line[1] - a.line[0]);
     const Vec2 pb = b.line[0] + u * (b.line[1] - b.line[0]);

@@ -78,11 +78,12 @@ class Search {
     search.collision.max_step_mm = options.search_collision_step_mm;
     search.collision.min_samples = 24;
     search.collision.max_samples = 256;  // a coarse look; the reported designs get the fine one
+    search.collision.require_step_bound = false;
     search_model_ = std::make_unique<EnergyModel>(source, target, search);
     EnergyOptions final_options = search;
     final_options.raster_mm = options.final_raster_mm;
+    final_options.collision = CollisionOptions{};
     final_options.collision.max_step_mm = options.final_collision_step_mm;
-    final_options.collision.min_samples = 64;
     final_model_ = std::make_unique<EnergyModel>(source, target, final_options);
     space_.pull_tab = options.pull_tab;
     const Polygon2 a = source.outline_mm(), b = target.outline_mm();
@@ -183,7 +184,9 @@ class Search {
     try {
       const Mechanism m = build_mechanism(decode(c, genes, space_), build);
       return score_of(model.evaluate(m, bound));
-    } catch (const Error&) {
+    } catch (const std::exception&) {
+      // Invalid parameters (popup::Error) or a failure deep inside a
+      // library: either way this candidate is out, and the search goes on.
       return Score{};
     }
   }
@@ -485,7 +488,7 @@ class Search {
             s.tree = decode(s.configuration, s.genes, space_);
             s.energy = final_model_->evaluate(build_mechanism(s.tree));
             checked[i] = std::move(s);
-          } catch (const Error&) {
+          } catch (const std::exception&) {
           }
         });
       for (std::thread& t : pool) t.join();

@@ -85,9 +85,28 @@ TEST(Collision, ExemptionsAreTheDesignedContactsOnly) {
   EXPECT_FALSE(exempt[t1][t3]);    // ground and coupler never share a line
   EXPECT_FALSE(exempt[t2][t4]);
   EXPECT_TRUE(exempt[slide][t1]);  // hinged on the ground
-  EXPECT_TRUE(exempt[slide][t3]);  // through the slit in the coupler
   EXPECT_FALSE(exempt[slide][t2]);
   EXPECT_FALSE(exempt[slide][t4]);
+  // Through the slit: the slide patch and the coupler's own patch only.
+  const int slide_patch = m.sliders[0].patch;
+  EXPECT_TRUE(slit_pair(m, slide_patch, testing::patch_of(m, 0, 3).id));
+  EXPECT_FALSE(slit_pair(m, slide_patch, testing::patch_of(m, 0, 2).id));
+}
+
+TEST(Collision, ASamplingCutShortRulesNothingOut) {
+  const Design d = testing::example("pm_root");
+  CollisionOptions options;
+  options.max_samples = 80;  // far too few for 0.1 mm steps
+  const CollisionReport cut = find_collisions(d.mechanism, options);
+  EXPECT_FALSE(cut.step_bound_met);
+  EXPECT_GT(cut.largest_step_mm, options.max_step_mm);
+  EXPECT_FALSE(cut.collision_free);
+  EXPECT_NE(cut.describe(d.mechanism).find("not ruled out"), std::string::npos);
+  options.require_step_bound = false;
+  EXPECT_TRUE(find_collisions(d.mechanism, options).collision_free);
+  const CollisionReport full = find_collisions(d.mechanism);
+  EXPECT_TRUE(full.step_bound_met);
+  EXPECT_LE(full.largest_step_mm, 0.1);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 // At t = 1: T2 = [-70, -40] and T4 = [-20, 10] flipped, T3 = [-70, -20].
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "popup/flat_state.h"
 #include "support.h"
 
@@ -89,6 +91,30 @@ TEST(FlatState, GluedPiecesLieOnTheFaceTheyAreGluedTo) {
   EXPECT_EQ(layers[1], child_t2);
   EXPECT_EQ(layers[layers.size() - 2], child_t1);
   EXPECT_EQ(layers.back(), root_t1);
+}
+
+TEST(FlatState, PiecesGluedOnGluedPiecesStayBetweenTheirLayers) {
+  // An EP glued behind the inner child's T1, which lies on the ground: it
+  // must stay above the ground, under the child's T1.
+  LinkageTree tree = testing::example("pm_on_pm_inner").tree;
+  LinkageNode ep;
+  ep.id = 2;
+  ep.type = NodeType::EP;
+  ep.parent = 1;
+  ep.linkage = LinkageKind::Extended;
+  ep.host_patch = 1;
+  // The child's T1 spans y in [-40, -20], x in [-30, 30]: the EP reaches past its end.
+  ep.parameters = {20, -38, 45, -38, 45, -22, 20, -22};
+  tree.nodes.push_back(ep);
+  const Mechanism m = build_mechanism(tree);
+  const FlatLayout start = flat_layout(m, FlatState::Untransformed);
+  const int ground = patch_of(m, 0, 1).id, root_t2 = patch_of(m, 0, 2).id;
+  const int child_t1 = patch_of(m, 1, 1).id, extended = patch_of(m, 2, 0).id;
+  EXPECT_EQ(start.layers_at({40, -30}), (std::vector<int>{root_t2, extended, ground}));
+  const std::vector<int> layers = start.layers_at({25, -30});
+  const auto at = [&](int p) { return std::find(layers.begin(), layers.end(), p) - layers.begin(); };
+  EXPECT_LT(at(child_t1), at(extended));
+  EXPECT_LT(at(extended), at(ground));
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // The hard constraint: over the motion no two patches pass through each
 // other, except where the design lets them: patches of one rigid body (glued
 // together), patches of two bodies joined by a hinge (their planes meet only
-// on the hinge line), and a slide patch and the patch holding its slit
+// on the hinge line), and a slide patch and the patch its slit is cut in
 // (their planes meet only on the slit line, and the slit is cut as long as
 // the crossing needs). Optionally the page is an obstacle: nothing may go
 // below it.
@@ -39,6 +39,9 @@ struct CollisionOptions {
   double tolerance_mm = 1e-4;
   int min_samples = 64;
   int max_samples = 200000;
+  // When max_samples cuts the refinement short, the argument above does
+  // not hold: count the design as not collision-free (off for quick looks).
+  bool require_step_bound = true;
 };
 
 struct Collision {
@@ -51,12 +54,18 @@ struct CollisionReport {
   bool collision_free = true;
   std::vector<Collision> collisions;  // one per pair, in order of first_t
   int samples = 0;
+  double largest_step_mm = 0.0;  // the largest vertex step between samples
+  bool step_bound_met = true;
   std::string describe(const Mechanism& mechanism) const;
 };
 
 CollisionReport find_collisions(const Mechanism& mechanism, const CollisionOptions& options = {});
 
-// True when the pair of bodies may touch by design (see above).
+// True when the pair of bodies may touch by design: one body, or two joined
+// by a hinge.
 std::vector<std::vector<bool>> exempt_body_pairs(const Mechanism& mechanism);
+// True for a slide patch and the patch its slit is cut in (only that patch:
+// paper glued onto it is not cut).
+bool slit_pair(const Mechanism& mechanism, int patch_a, int patch_b);
 
 }  // namespace popup

@@ -7,8 +7,10 @@
 //   Ef = area of the patch regions visible from the same side in both states
 // with areas normalised by the total area of the patches. The pull-tab is
 // not part of the picture and is left out of S and of the patch area.
-// A colliding design scores above every collision-free one (collision adds
-// kCollisionPenalty) and an invalid one above both.
+// A colliding design scores above every collision-free one and an invalid
+// one above both: collision adds kCollisionPenalty to E, invalid designs get
+// kInvalidEnergy, and the solver ranks by those tiers before E (Ea has no
+// upper bound when very little paper meets a large pattern).
 //
 // The areas come from rasters of the flat states (flat_state.h) on one grid
 // for both patterns, over the frame a design must stay in; the resolution is

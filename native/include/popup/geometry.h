@@ -38,7 +38,6 @@ inline Vec3 lift(const Vec2& p, double z = 0.0) { return {p.x(), p.y(), z}; }
 double signed_area(const Polygon2& polygon);
 // True when no two non-adjacent edges touch and no edge has zero length.
 bool is_simple(const Polygon2& polygon, double tolerance);
-bool is_convex(const Polygon2& polygon);
 // Even-odd point containment; points on the boundary may go either way.
 bool contains(const Polygon2& polygon, const Vec2& point);
 // Drops consecutive vertices closer than `tolerance` (and a closing repeat).

@@ -65,10 +65,6 @@ struct Mechanism {
   std::vector<Slider> sliders;
   int root_bar = 0;
 
-  const Patch& ground() const { return patches.front(); }
-  double total_patch_area() const;
-  // The largest distance of any patch vertex from the page origin.
-  double radius() const;
 };
 
 // Builds and validates. The pull-tab is added when tree.pull_tab.enabled.

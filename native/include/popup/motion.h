@@ -29,7 +29,10 @@ struct Motion {
 Motion sample_motion(const Mechanism& mechanism, const MotionOptions& options = {});
 // State parameters 0 = t0 < ... < tn = 1, uniform at first and refined where
 // some vertex would move more than max_step_mm between neighbours.
-std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options);
+// `largest_step_mm`, when given, receives the largest vertex step left
+// between neighbours (above max_step_mm only when max_samples cut it short).
+std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options,
+                                     double* largest_step_mm = nullptr);
 
 }  // namespace popup
 
