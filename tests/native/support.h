@@ -1,8 +1,12 @@
 // Shared helpers for the native tests: the shipped example designs.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "popup/design_file.h"
 #include "popup/error.h"
@@ -37,6 +41,26 @@ std::string error_message(F statement) {
     return error.what();
   }
   return "";
+}
+
+// A 200 x 200 px picture that covers [-100, 100] mm on a 210 mm page with a
+// 5 mm margin (1 mm per px), opaque where `inside` holds at the pixel
+// centre, coloured by `colour` (RGB 0..255) there; written to a temporary file.
+inline std::string write_picture(const std::string& name, const std::function<bool(double, double)>& inside,
+                                 const std::function<cv::Vec3b(double, double)>& colour = [](double, double) {
+                                   return cv::Vec3b(200, 90, 40);
+                                 }) {
+  cv::Mat image(200, 200, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+  for (int row = 0; row < 200; ++row)
+    for (int col = 0; col < 200; ++col) {
+      const double x = col + 0.5 - 100.0, y = 100.0 - (row + 0.5);
+      if (!inside(x, y)) continue;
+      const cv::Vec3b rgb = colour(x, y);
+      image.at<cv::Vec4b>(row, col) = cv::Vec4b(rgb[2], rgb[1], rgb[0], 255);
+    }
+  const std::string path = ::testing::TempDir() + "/" + name + ".png";
+  cv::imwrite(path, image);
+  return path;
 }
 
 // The patch of a node by its index T1..T4 (0 for EP and slide patches).

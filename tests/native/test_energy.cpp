@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <functional>
-#include <opencv2/imgcodecs.hpp>
 
 #include "popup/energy.h"
 #include "support.h"
@@ -15,23 +14,11 @@ namespace {
 
 constexpr double kPatchArea = 16000.0;
 
-// A 200 x 200 px picture covering [-100, 100] mm on a 210 mm page (1 mm per
-// px), opaque where `inside` holds at the pixel centre.
-std::string picture(const std::string& name, const std::function<bool(double, double)>& inside) {
-  cv::Mat image(200, 200, CV_8UC4, cv::Scalar(0, 0, 0, 0));
-  for (int row = 0; row < 200; ++row)
-    for (int col = 0; col < 200; ++col)
-      if (inside(col + 0.5 - 100.0, 100.0 - (row + 0.5))) image.at<cv::Vec4b>(row, col) = cv::Vec4b(40, 90, 200, 255);
-  const std::string path = ::testing::TempDir() + "/" + name + ".png";
-  cv::imwrite(path, image);
-  return path;
-}
-
 struct Fixture {
   Pattern source, target;
   Fixture(const std::function<bool(double, double)>& s, const std::function<bool(double, double)>& t, const char* tag) {
-    source = load_pattern(picture(std::string(tag) + "_source", s));
-    target = load_pattern(picture(std::string(tag) + "_target", t));
+    source = load_pattern(testing::write_picture(std::string(tag) + "_source", s));
+    target = load_pattern(testing::write_picture(std::string(tag) + "_target", t));
     PageOptions page;
     page.margin_mm = 5.0;
     place_on_page(source, target, page);

@@ -1,0 +1,46 @@
+// Texture painting (paper section 4.4): every face of every patch, front
+// and back, gets its own RGBA image, by the face rules:
+//   - a face seen in both flat states takes the source picture where only
+//     the untransformed state shows it, the target where only the
+//     transformed state does, and the source where both or neither do;
+//   - a face seen in one state only takes that state's picture whole;
+//   - a face seen in neither takes the source picture;
+//   - wherever the chosen picture has no shape (a redundant region), the
+//     average colour of the two patterns.
+// Images live in each patch's own flat frame (the layout at t = 0, seen from
+// +z, for both faces), so a back face's image reads mirrored from behind,
+// as paper does.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "popup/mechanism.h"
+#include "popup/pattern.h"
+
+namespace popup {
+
+struct PaintOptions {
+  double dpi = 300.0;        // 300 for print, less for a preview
+  double visibility_mm = 0.25;  // resolution of the visibility rasters behind the rules
+};
+
+struct FaceTexture {
+  int patch = -1;
+  int face = 1;           // +1 front, -1 back
+  cv::Mat image;          // 8-bit BGRA, row 0 at the top (largest y)
+  Vec2 origin_mm = Vec2::Zero();  // flat-layout position of the image's top-left corner
+  double mm_per_px = 1.0;
+  // Which pictures the face shows, by the rules above.
+  bool seen_untransformed = false, seen_transformed = false;
+
+  // Texture coordinates of a flat-layout point: u right, v up, both 0..1.
+  Vec2 uv(const Vec2& flat_mm) const;
+  // Colour (RGBA 0..1) at a flat-layout point, nearest pixel.
+  Eigen::Vector4d colour_at(const Vec2& flat_mm) const;
+};
+
+std::vector<FaceTexture> paint_faces(const Mechanism& mechanism, const Pattern& source, const Pattern& target,
+                                     const PaintOptions& options = {});
+
+}  // namespace popup
