@@ -11,11 +11,14 @@
 #include "popup/design_file.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
+#include "popup/painting.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 namespace {
@@ -27,6 +30,7 @@ constexpr const char* kUsage =
     "  simulate DESIGN.json -o OUT.json [--samples N]   recompute the motion from the linkage tree\n"
     "  check DESIGN.json [--ground-collision on|off]     invariants, degrees of freedom, collisions\n"
     "  solve SOURCE TARGET -o DESIGN.json [options]      design a pop-up from two pictures\n"
+    "  paint DESIGN.json -o OUT.json [--dpi N]           paint both faces of every patch\n"
     "\n"
     "Run 'popup-book <command> --help' for a command's options.\n";
 
@@ -68,6 +72,14 @@ constexpr const char* kSolveUsage =
     "\n"
     "Exits 1 when no collision-free design is found (the best attempt is still\n"
     "written, marked as colliding).\n";
+
+constexpr const char* kPaintUsage =
+    "usage: popup-book paint DESIGN.json -o OUT.json [--dpi N]\n"
+    "\n"
+    "Paints both faces of every patch from the design's two pictures (the face\n"
+    "rules of the paper's section 4.4) at N dots per inch (default 300; less\n"
+    "for a preview), writes one PNG per face into OUT_textures/ beside OUT.json\n"
+    "and the design, referencing them, to OUT.json.\n";
 
 struct UsageError {
   std::string message;
@@ -287,6 +299,54 @@ int solve_command(int argc, char** argv) {
   return 0;
 }
 
+// A picture placed where the design says it lies on the page.
+popup::Pattern placed_picture(const popup::PatternReference& ref, const std::filesystem::path& design_dir) {
+  std::filesystem::path path = ref.path;
+  if (path.is_relative() && !std::filesystem::exists(path)) path = design_dir / path;
+  popup::Pattern p = popup::load_pattern(path.string());
+  p.placement.mm_per_px = (ref.bounds[2] - ref.bounds[0]) / p.width_px();
+  p.placement.origin_mm = popup::Vec2(ref.bounds[0], ref.bounds[3]);
+  return p;
+}
+
+int paint_command(int argc, char** argv) {
+  const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi"}, kPaintUsage);
+  if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
+  std::string out = args.flags.count("-o") ? args.flags.at("-o") : "";
+  if (args.flags.count("--output")) out = args.flags.at("--output");
+  if (out.empty()) throw UsageError{"paint needs -o OUT.json"};
+  popup::PaintOptions options;
+  if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 10, 1200);
+
+  popup::Design design = popup::read_design(args.positional[0]);
+  if (!design.source || !design.target)
+    throw popup::Error(args.positional[0] + ": the design has no pictures to paint from (popup-book solve makes one)");
+  const std::filesystem::path design_dir = std::filesystem::absolute(args.positional[0]).parent_path();
+  const popup::Pattern source = placed_picture(*design.source, design_dir);
+  const popup::Pattern target = placed_picture(*design.target, design_dir);
+  const std::vector<popup::FaceTexture> faces = popup::paint_faces(design.mechanism, source, target, options);
+
+  const std::filesystem::path out_path = std::filesystem::absolute(out);
+  const std::string folder_name = out_path.stem().string() + "_textures";
+  const std::filesystem::path folder = out_path.parent_path() / folder_name;
+  std::filesystem::create_directories(folder);
+  design.textures = nlohmann::json::array();
+  for (const popup::FaceTexture& f : faces) {
+    const std::string name = "patch" + std::to_string(f.patch) + (f.face > 0 ? "_front.png" : "_back.png");
+    if (!cv::imwrite((folder / name).string(), f.image))
+      throw popup::Error("cannot write texture '" + (folder / name).string() + "'");
+    design.textures.push_back({{"patch", f.patch},
+                               {"face", f.face > 0 ? "front" : "back"},
+                               {"path", folder_name + "/" + name},
+                               {"origin", {f.origin_mm.x(), f.origin_mm.y()}},
+                               {"size", {f.image.cols * f.mm_per_px, f.image.rows * f.mm_per_px}}});
+  }
+  popup::write_design(design, out);
+  std::cout << "wrote " << out << " and " << faces.size() << " face textures at " << options.dpi << " dpi in "
+            << folder.string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -300,6 +360,7 @@ int main(int argc, char** argv) {
     if (command == "simulate") return simulate_command(argc, argv);
     if (command == "check") return check_command(argc, argv);
     if (command == "solve") return solve_command(argc, argv);
+    if (command == "paint") return paint_command(argc, argv);
     throw UsageError{"unknown command '" + command + "'"};
   } catch (const UsageError& e) {
     std::cerr << "popup-book: " << e.message << "\n\n" << kUsage;

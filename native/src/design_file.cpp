@@ -301,6 +301,7 @@ json to_json(const Design& d) {
   }
   if (d.energy) j["energy"] = energy_to_json(*d.energy);
   if (!d.alternatives.empty()) j["alternatives"] = d.alternatives;
+  if (!d.textures.empty()) j["textures"] = d.textures;
   if (!d.solve.empty()) j["solve"] = d.solve;
   return j;
 }
@@ -371,6 +372,22 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     d.energy = terms;
   }
   if (j.contains("alternatives")) d.alternatives = r.array(j["alternatives"], "alternatives");
+  if (j.contains("textures")) {
+    const json& textures = r.array(j["textures"], "textures");
+    for (size_t i = 0; i < textures.size(); ++i) {
+      const std::string where = at("textures", i);
+      const int patch = r.integer(r.member(textures[i], where, "patch"), where + ".patch");
+      if (patch < 0 || patch >= static_cast<int>(d.mechanism.patches.size()))
+        r.fail(where + ".patch", "is not a patch of this design");
+      const std::string face = r.text(r.member(textures[i], where, "face"), where + ".face");
+      if (face != "front" && face != "back") r.fail(where + ".face", "must be \"front\" or \"back\"");
+      r.text(r.member(textures[i], where, "path"), where + ".path");
+      r.vec2(r.member(textures[i], where, "origin"), where + ".origin");
+      const Vec2 size = r.vec2(r.member(textures[i], where, "size"), where + ".size");
+      if (size.x() <= 0 || size.y() <= 0) r.fail(where + ".size", "must be positive");
+    }
+    d.textures = textures;
+  }
   if (j.contains("solve")) {
     if (!j["solve"].is_object()) r.fail("solve", "expected an object");
     d.solve = j["solve"];

@@ -124,6 +124,12 @@ TEST(DesignFile, BadFilesAreRefusedSayingWhere) {
   j["options"]["ground_collision"] = "yes";
   expect_refused(j, "options.ground_collision: expected true or false");
   j = good;
+  j["textures"] = json::array({{{"patch", 99}, {"face", "front"}, {"path", "t.png"}, {"origin", {0, 0}}, {"size", {1, 1}}}});
+  expect_refused(j, "textures[0].patch: is not a patch of this design");
+  j["textures"][0]["patch"] = 1;
+  j["textures"][0]["face"] = "side";
+  expect_refused(j, "textures[0].face");
+  j = good;
   j["patterns"] = {{"source", {{"path", "a.png"}, {"bounds", {1, 0, 0, 1}}}}};
   expect_refused(j, "patterns.source.bounds: needs xmin < xmax");
 }

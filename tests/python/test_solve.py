@@ -128,3 +128,48 @@ def test_module_solve_reports_progress_and_cancels(native):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), max_mechanisms=9)
     with pytest.raises(native.PopupError, match="unknown preset"):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), preset="slow")
+
+
+def png_size(path):
+    """Width and height from a PNG's IHDR chunk."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def test_paint_writes_both_faces_of_every_patch(solved, cli, tmp_path):
+    out = tmp_path / "painted.json"
+    done = run_cli(cli, "paint", solved[0], "-o", out, "--dpi", "50")
+    assert done.returncode == 0, done.stderr
+    design = load(out)
+    textures = design["textures"]
+    assert len(textures) == 2 * len(design["patches"])
+    assert {(t["patch"], t["face"]) for t in textures} == {(p["id"], f) for p in design["patches"]
+                                                           for f in ("front", "back")}
+    for t in textures:
+        image = out.parent / t["path"]
+        assert image.exists(), image
+        width, height = png_size(image)
+        # 50 dpi: a pixel is 0.508 mm, and the image spans the patch.
+        assert t["size"][0] == pytest.approx(width * 25.4 / 50)
+        assert t["size"][1] == pytest.approx(height * 25.4 / 50)
+        polygon = next(p["polygon"] for p in design["patches"] if p["id"] == t["patch"])
+        for x, y in polygon:
+            assert t["origin"][0] - 1e-6 <= x <= t["origin"][0] + t["size"][0] + 1e-6
+            assert t["origin"][1] - t["size"][1] - 1e-6 <= y <= t["origin"][1] + 1e-6
+    assert run_cli(cli, "check", out).returncode == 0
+
+
+def test_paint_refuses_what_it_cannot_paint(solved, cli, tmp_path):
+    out = tmp_path / "x.json"
+    for dpi in ("5", "5000", "abc"):
+        done = run_cli(cli, "paint", solved[0], "-o", out, "--dpi", dpi)
+        assert done.returncode == 2 and "--dpi" in done.stderr
+    bare = run_cli(cli, "paint", ROOT / "blend_samples" / "designs" / "pm_root.json", "-o", out)
+    assert bare.returncode == 1 and "no pictures" in bare.stderr
+    moved = load(solved[0])
+    moved["patterns"]["target"]["path"] = str(tmp_path / "gone.png")
+    (tmp_path / "moved.json").write_text(json.dumps(moved))
+    gone = run_cli(cli, "paint", tmp_path / "moved.json", "-o", out)
+    assert gone.returncode == 1 and "gone.png" in gone.stderr
+    assert not out.exists()

@@ -13,6 +13,7 @@
 //   motion {t [...], poses [[16 numbers row-major per patch] per t]}
 //   energy {E, Ec, Ea, Ef, collision_free}                      (once solved)
 //   alternatives [{energy, linkage_tree}], solve {preset, evaluations, ...}
+//   textures [{patch, face, path, origin, size}]                (once painted)
 //
 // The linkage tree is the source of truth: reading rebuilds the patches,
 // hinges and slits from it and refuses a file whose stored geometry does not
@@ -48,6 +49,10 @@ struct Design {
   // ([{energy, linkage_tree}]) and what the search did ({evaluations, ...}).
   nlohmann::json alternatives = nlohmann::json::array();
   nlohmann::json solve = nlohmann::json::object();
+  // Written by `popup-book paint`: one entry per face, {patch, face
+  // "front"|"back", path (relative to the design file), origin [x, y] (the
+  // image's top-left corner in the patch's flat frame, mm), size [w, h] mm}.
+  nlohmann::json textures = nlohmann::json::array();
 
   bool ground_collision() const { return options.value("ground_collision", false); }
 };
