@@ -33,17 +33,25 @@ test-native:
 test-python:
 	@$$(cat $(PYTHON_FILE)) -m pytest -q tests/python
 
-# For now the demo simulates and checks every shipped example design.
+# The demo designs a pop-up from a sample picture pair, paints it and checks
+# it, and simulates and checks every hand-built example design. (The add-on
+# makes it the full job: Blender scene, preview video, blueprint.)
+DEMO_SOURCE ?= blend_samples/pictures/car.png
+DEMO_TARGET ?= blend_samples/pictures/robot.png
 demo: build
-	@mkdir -p $(DEMO_OUT)
+	@mkdir -p $(DEMO_OUT)/examples
+	@$(BUILD)/popup-book solve $(DEMO_SOURCE) $(DEMO_TARGET) -o $(DEMO_OUT)/design.json --ground-collision
+	@$(BUILD)/popup-book paint $(DEMO_OUT)/design.json -o $(DEMO_OUT)/design.json --dpi 150
+	@$(BUILD)/popup-book check $(DEMO_OUT)/design.json > $(DEMO_OUT)/design.check.txt \
+	  || { cat $(DEMO_OUT)/design.check.txt; exit 1; }
 	@set -e; for design in blend_samples/designs/*.json; do \
 	  name=$$(basename $$design .json); \
-	  $(BUILD)/popup-book simulate $$design -o $(DEMO_OUT)/$$name.json > /dev/null; \
-	  $(BUILD)/popup-book check $(DEMO_OUT)/$$name.json > $(DEMO_OUT)/$$name.check.txt \
-	    || { cat $(DEMO_OUT)/$$name.check.txt; exit 1; }; \
-	  echo "$$name: $$(tail -n 1 $(DEMO_OUT)/$$name.check.txt)"; \
+	  $(BUILD)/popup-book simulate $$design -o $(DEMO_OUT)/examples/$$name.json > /dev/null; \
+	  $(BUILD)/popup-book check $(DEMO_OUT)/examples/$$name.json > $(DEMO_OUT)/examples/$$name.check.txt \
+	    || { cat $(DEMO_OUT)/examples/$$name.check.txt; exit 1; }; \
 	done
-	@echo "demo: simulated designs with their motion and check reports are in $(DEMO_OUT)/"
+	@echo "demo: the designed pop-up is $(DEMO_OUT)/design.json (textures in $(DEMO_OUT)/design_textures/,"
+	@echo "      check report $(DEMO_OUT)/design.check.txt); the examples, simulated and checked, are in $(DEMO_OUT)/examples/"
 
 # Solver speed and energy on the benchmark cases (the paper preset capped).
 PAPER_LIMIT ?= 60
