@@ -112,7 +112,7 @@ class Search {
     result.stats.timed_out = timed_out_;
     result.solutions = finalise();
     result.stats.evaluations = evaluations_;
-    result.stats.configurations = static_cast<int>(configurations_.size());
+    result.stats.configurations = static_cast<int>(archive_.size());
     result.stats.seconds = elapsed();
     return result;
   }
@@ -127,7 +127,6 @@ class Search {
   SolveOptions options_;
   ProgressCallback progress_;
   Clock::time_point start_;
-  Clock::time_point last_report_ = Clock::now();
   std::mt19937_64 rng_;
   std::unique_ptr<EnergyModel> search_model_, final_model_;
   SearchSpace space_;
@@ -137,7 +136,6 @@ class Search {
   long long budget_ = 1;  // evaluations planned so far
   double fraction_ = 0.0;
   bool cancelled_ = false, timed_out_ = false;
-  std::set<std::string> configurations_;
   // The best design of every configuration searched, and the best overall.
   std::map<std::string, Candidate> archive_;
   Candidate best_;
@@ -149,7 +147,6 @@ class Search {
 
   void note(const Configuration& c, const Genes& genes, const Score& s) {
     const std::string key = c.describe();
-    configurations_.insert(key);
     auto it = archive_.find(key);
     if (it == archive_.end() || s < it->second.score) archive_[key] = Candidate{c, genes, s};
     if (best_.configuration.nodes.empty() || s < best_.score) best_ = Candidate{c, genes, s};
@@ -176,7 +173,6 @@ class Search {
       timed_out_ = true;
       throw Cancelled{};
     }
-    last_report_ = Clock::now();
   }
 
   Score evaluate_one(const Configuration& c, const Genes& genes, const EnergyModel& model, const BuildOptions& build,
