@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <unistd.h>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,16 @@
 #include "popup/error.h"
 
 namespace popup::testing {
+
+// A temporary path of this test's own: CTest runs tests in parallel
+// processes, which must not write each other's files.
+inline std::string temp_path(const std::string& name) {
+  const ::testing::TestInfo* test = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string tag = test ? std::string(test->test_suite_name()) + "." + test->name() : "global";
+  for (char& c : tag)
+    if (c == '/') c = '_';
+  return ::testing::TempDir() + "/popup_" + std::to_string(::getpid()) + "_" + tag + "_" + name;
+}
 
 inline std::string example_path(const std::string& name) {
   return std::string(POPUP_SOURCE_DIR) + "/blend_samples/designs/" + name + ".json";
@@ -58,7 +69,7 @@ inline std::string write_picture(const std::string& name, const std::function<bo
       const cv::Vec3b rgb = colour(x, y);
       image.at<cv::Vec4b>(row, col) = cv::Vec4b(rgb[2], rgb[1], rgb[0], 255);
     }
-  const std::string path = ::testing::TempDir() + "/" + name + ".png";
+  const std::string path = temp_path(name + ".png");
   cv::imwrite(path, image);
   return path;
 }

@@ -55,7 +55,7 @@ TEST(DesignFile, WritesTheContract) {
 TEST(DesignFile, FileOnDiskRoundTrip) {
   Design d = testing::example("figure9");
   simulate(d);
-  const std::string path = ::testing::TempDir() + "/figure9_roundtrip.json";
+  const std::string path = testing::temp_path("figure9_roundtrip.json");
   write_design(d, path);
   const Design back = read_design(path);
   EXPECT_EQ(to_json(back), to_json(d));

@@ -20,7 +20,7 @@ struct Pictures {
     cv::circle(a, {48, 48}, 38, cv::Scalar(30, 60, 220, 255), cv::FILLED);
     const std::vector<cv::Point> tri{{10, 86}, {86, 86}, {48, 14}};
     cv::fillConvexPoly(b, tri, cv::Scalar(200, 120, 20, 255));
-    const std::string pa = ::testing::TempDir() + "/solver_disk.png", pb = ::testing::TempDir() + "/solver_triangle.png";
+    const std::string pa = testing::temp_path("disk.png"), pb = testing::temp_path("triangle.png");
     cv::imwrite(pa, a);
     cv::imwrite(pb, b);
     disk = load_pattern(pa);
