@@ -119,6 +119,13 @@ Arguments parse(int argc, char** argv, const std::vector<std::string>& known, co
   return args;
 }
 
+// The file named by -o (or --output).
+std::string output_path(const Arguments& args, const char* missing) {
+  for (const char* flag : {"--output", "-o"})
+    if (args.flags.count(flag) && !args.flags.at(flag).empty()) return args.flags.at(flag);
+  throw UsageError{missing};
+}
+
 double positive_number(const std::string& flag, const std::string& text) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
@@ -139,9 +146,7 @@ int whole_number(const std::string& flag, const std::string& text, int lo, int h
 int simulate_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--samples", "--max-step"}, kSimulateUsage);
   if (args.positional.size() != 1) throw UsageError{"simulate takes one design file"};
-  std::string out = args.flags.count("-o") ? args.flags.at("-o") : "";
-  if (args.flags.count("--output")) out = args.flags.at("--output");
-  if (out.empty()) throw UsageError{"simulate needs -o OUT.json"};
+  const std::string out = output_path(args, "simulate needs -o OUT.json");
   popup::MotionOptions options;
   if (args.flags.count("--samples")) options.min_samples = whole_number("--samples", args.flags.at("--samples"), 64, 100000);
   if (args.flags.count("--max-step")) options.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
@@ -217,9 +222,7 @@ int solve_command(int argc, char** argv) {
                                 "--page-size", "--threads", "--time-limit", "--alternatives"},
                                kSolveUsage, {"--ground-collision"});
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
-  std::string out = args.flags.count("-o") ? args.flags.at("-o") : "";
-  if (args.flags.count("--output")) out = args.flags.at("--output");
-  if (out.empty()) throw UsageError{"solve needs -o DESIGN.json"};
+  const std::string out = output_path(args, "solve needs -o DESIGN.json");
   auto flag = [&](const char* name) { return args.flags.count(name) ? args.flags.at(name) : std::string(); };
 
   popup::SolveOptions options;
@@ -312,9 +315,7 @@ popup::Pattern placed_picture(const popup::PatternReference& ref, const std::fil
 int paint_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi"}, kPaintUsage);
   if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
-  std::string out = args.flags.count("-o") ? args.flags.at("-o") : "";
-  if (args.flags.count("--output")) out = args.flags.at("--output");
-  if (out.empty()) throw UsageError{"paint needs -o OUT.json"};
+  const std::string out = output_path(args, "paint needs -o OUT.json");
   popup::PaintOptions options;
   if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 10, 1200);
 
