@@ -78,8 +78,9 @@ constexpr const char* kPaintUsage =
     "\n"
     "Paints both faces of every patch from the design's two pictures (the face\n"
     "rules of the paper's section 4.4) at N dots per inch (default 300; less\n"
-    "for a preview), writes one PNG per face into OUT_textures/ beside OUT.json\n"
-    "and the design, referencing them, to OUT.json.\n";
+    "for a preview), and the page under the pop-up where a picture shows\n"
+    "through; writes one PNG per face (and page.png) into OUT_textures/ beside\n"
+    "OUT.json and the design, referencing them, to OUT.json.\n";
 
 struct UsageError {
   std::string message;
@@ -342,9 +343,18 @@ int paint_command(int argc, char** argv) {
                                {"origin", {f.origin_mm.x(), f.origin_mm.y()}},
                                {"size", {f.image.cols * f.mm_per_px, f.image.rows * f.mm_per_px}}});
   }
+  const popup::FaceTexture page =
+      popup::paint_page(design.mechanism, source, target, design.page_width_mm, design.page_height_mm, options);
+  if (!cv::imwrite((folder / "page.png").string(), page.image))
+    throw popup::Error("cannot write texture '" + (folder / "page.png").string() + "'");
+  design.textures.push_back({{"patch", nullptr},
+                             {"face", "front"},
+                             {"path", folder_name + "/page.png"},
+                             {"origin", {page.origin_mm.x(), page.origin_mm.y()}},
+                             {"size", {page.image.cols * page.mm_per_px, page.image.rows * page.mm_per_px}}});
   popup::write_design(design, out);
-  std::cout << "wrote " << out << " and " << faces.size() << " face textures at " << options.dpi << " dpi in "
-            << folder.string() << "\n";
+  std::cout << "wrote " << out << " and " << faces.size() << " face textures and the page's at " << options.dpi
+            << " dpi in " << folder.string() << "\n";
   return 0;
 }
 

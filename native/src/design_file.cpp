@@ -376,7 +376,8 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     const json& textures = r.array(j["textures"], "textures");
     for (size_t i = 0; i < textures.size(); ++i) {
       const std::string where = at("textures", i);
-      const int patch = r.integer(r.member(textures[i], where, "patch"), where + ".patch");
+      const json& patch_id = r.member(textures[i], where, "patch");  // null: the page
+      const int patch = patch_id.is_null() ? 0 : r.integer(patch_id, where + ".patch");
       if (patch < 0 || patch >= static_cast<int>(d.mechanism.patches.size()))
         r.fail(where + ".patch", "is not a patch of this design");
       const std::string face = r.text(r.member(textures[i], where, "face"), where + ".face");

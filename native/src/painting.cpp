@@ -113,4 +113,33 @@ std::vector<FaceTexture> paint_faces(const Mechanism& m, const Pattern& source, 
   return faces;
 }
 
+FaceTexture paint_page(const Mechanism& m, const Pattern& source, const Pattern& target, double width_mm,
+                       double height_mm, const PaintOptions& options) {
+  if (!(options.dpi > 0 && options.dpi <= 1200)) throw Error("texture resolution must be 1 to 1200 dpi");
+  if (!(width_mm > 0 && height_mm > 0)) throw Error("the page needs a positive width and height");
+  const double mm_per_px = 25.4 / options.dpi;
+  const int width = std::max(1, static_cast<int>(std::ceil(width_mm / mm_per_px)));
+  const int height = std::max(1, static_cast<int>(std::ceil(height_mm / mm_per_px)));
+  if (static_cast<double>(width) * height > 1e8) throw Error("the page texture would be over 100 megapixels: lower the dpi");
+  const VisibilityRaster views[2] = {visibility(flat_layout(m, FlatState::Untransformed), options.visibility_mm),
+                                     visibility(flat_layout(m, FlatState::Transformed), options.visibility_mm)};
+  FaceTexture page;
+  page.patch = -1;
+  page.face = 1;
+  page.origin_mm = Vec2(-0.5 * width_mm, 0.5 * height_mm);
+  page.mm_per_px = mm_per_px;
+  page.image = cv::Mat(height, width, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+  for (int row = 0; row < height; ++row)
+    for (int col = 0; col < width; ++col) {
+      const Vec2 p(page.origin_mm.x() + (col + 0.5) * mm_per_px, page.origin_mm.y() - (row + 0.5) * mm_per_px);
+      const bool bare_first = raster_at(views[0], p) < 0 && source.inside(p);
+      const bool bare_last = raster_at(views[1], p) < 0 && target.inside(p);
+      if (!bare_first && !bare_last) continue;
+      page.image.at<cv::Vec4b>(row, col) = bgra(bare_first ? source.colour_at(p) : target.colour_at(p));
+      page.seen_untransformed = page.seen_untransformed || bare_first;
+      page.seen_transformed = page.seen_transformed || bare_last;
+    }
+  return page;
+}
+
 }  // namespace popup

@@ -130,6 +130,30 @@ TEST(Painting, RedundantRegionsTakeTheAverageColour) {
   EXPECT_LT(error(far_end, coupler.colour_at({-40, 35})), 1.0 / 255);
 }
 
+TEST(Painting, ThePageShowsWhatNoPatchCovers) {
+  // Pictures a little larger than the pop-up in each state: the source
+  // reaches x = 60 (the pop-up stops at 50), the target y = -80 (it stops at -70).
+  const Mechanism m = Scene().mechanism;
+  Pattern source = load_pattern(testing::write_picture(
+      "page_source", [](double x, double y) { return std::abs(x) <= 60 && std::abs(y) <= 40; }, source_colour));
+  Pattern target = load_pattern(testing::write_picture(
+      "page_target", [](double x, double y) { return std::abs(x) <= 50 && y >= -80 && y <= 10; }, target_colour));
+  PageOptions layout;
+  layout.margin_mm = 5.0;
+  place_on_page(source, target, layout);
+  PaintOptions options;
+  options.dpi = 50.8;
+  const FaceTexture page = paint_page(m, source, target, 210.0, 210.0, options);
+  EXPECT_EQ(page.patch, -1);
+  EXPECT_TRUE(page.seen_untransformed && page.seen_transformed);
+  EXPECT_LT(error(page.colour_at({55, 0}), source.colour_at({55, 0})), 3.0 / 255);
+  EXPECT_NEAR(page.colour_at({55, 0})[3], 1.0, 1e-9);
+  EXPECT_LT(error(page.colour_at({0, -75}), target.colour_at({0, -75})), 3.0 / 255);
+  EXPECT_NEAR(page.colour_at({0, 0})[3], 0.0, 1e-9);      // under the pop-up in both states
+  EXPECT_NEAR(page.colour_at({-90, 90})[3], 0.0, 1e-9);   // outside both pictures
+  EXPECT_THROW(paint_page(m, source, target, 0.0, 210.0, options), Error);
+}
+
 TEST(Painting, RefusesUnreachableResolutions) {
   const Scene s;
   PaintOptions bad;

@@ -142,7 +142,11 @@ def test_paint_writes_both_faces_of_every_patch(solved, cli, tmp_path):
     done = run_cli(cli, "paint", solved[0], "-o", out, "--dpi", "50")
     assert done.returncode == 0, done.stderr
     design = load(out)
-    textures = design["textures"]
+    pages = [t for t in design["textures"] if t["patch"] is None]
+    textures = [t for t in design["textures"] if t["patch"] is not None]
+    assert len(pages) == 1 and (out.parent / pages[0]["path"]).exists()
+    assert pages[0]["size"][0] == pytest.approx(design["page"]["width"], abs=0.6)
+    assert pages[0]["size"][1] == pytest.approx(design["page"]["height"], abs=0.6)
     assert len(textures) == 2 * len(design["patches"])
     assert {(t["patch"], t["face"]) for t in textures} == {(p["id"], f) for p in design["patches"]
                                                            for f in ("front", "back")}

@@ -51,7 +51,8 @@ struct Design {
   nlohmann::json solve = nlohmann::json::object();
   // Written by `popup-book paint`: one entry per face, {patch, face
   // "front"|"back", path (relative to the design file), origin [x, y] (the
-  // image's top-left corner in the patch's flat frame, mm), size [w, h] mm}.
+  // image's top-left corner in the patch's flat frame, mm), size [w, h] mm},
+  // and one for the page under the pop-up (patch null, page coordinates).
   nlohmann::json textures = nlohmann::json::array();
 
   bool ground_collision() const { return options.value("ground_collision", false); }

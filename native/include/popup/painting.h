@@ -6,7 +6,9 @@
 //   - a face seen in one state only takes that state's picture whole;
 //   - a face seen in neither takes the source picture;
 //   - wherever the chosen picture has no shape (a redundant region), the
-//     average colour of the two patterns.
+//     average colour of the two patterns;
+//   - unrepresented regions (a picture's shape that no patch covers) are
+//     painted on the page under the pop-up.
 // Images live in each patch's own flat frame (the layout at t = 0, seen from
 // +z, for both faces), so a back face's image reads mirrored from behind,
 // as paper does.
@@ -42,5 +44,12 @@ struct FaceTexture {
 
 std::vector<FaceTexture> paint_faces(const Mechanism& mechanism, const Pattern& source, const Pattern& target,
                                      const PaintOptions& options = {});
+
+// The page under the pop-up (patch -1, page coordinates): the unrepresented
+// regions, where a picture has shape but no patch covers it, show that
+// picture there (the source where both states leave the page bare);
+// everywhere else the page is left transparent.
+FaceTexture paint_page(const Mechanism& mechanism, const Pattern& source, const Pattern& target, double width_mm,
+                       double height_mm, const PaintOptions& options = {});
 
 }  // namespace popup
