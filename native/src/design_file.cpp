@@ -12,6 +12,7 @@ using nlohmann::json;
 
 void simulate(Design& design, const MotionOptions& options) {
   design.mechanism = build_mechanism(design.tree);
+  apply_outlines(design.mechanism, design.outlines);
   design.motion = sample_motion(design.mechanism, options);
 }
 
@@ -302,6 +303,16 @@ json to_json(const Design& d) {
   if (d.energy) j["energy"] = energy_to_json(*d.energy);
   if (!d.alternatives.empty()) j["alternatives"] = d.alternatives;
   if (!d.textures.empty()) j["textures"] = d.textures;
+  if (!d.outlines.empty()) {
+    json outlines = json::array();
+    for (const auto& [patch, polygon] : d.outlines) {
+      json vertices = json::array();
+      for (const Vec2& v : polygon) vertices.push_back(point(v));
+      outlines.push_back({{"patch", patch}, {"polygon", vertices}});
+    }
+    j["outlines"] = outlines;
+  }
+  if (!d.refinement.empty()) j["refinement"] = d.refinement;
   if (!d.solve.empty()) j["solve"] = d.solve;
   return j;
 }
@@ -347,6 +358,26 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     d.mechanism = build_mechanism(d.tree);
   } catch (const Error& e) {
     r.fail("linkage_tree", e.what());
+  }
+  if (j.contains("outlines")) {
+    const json& outlines = r.array(j["outlines"], "outlines");
+    for (size_t i = 0; i < outlines.size(); ++i) {
+      const std::string where = at("outlines", i);
+      const int patch = r.integer(r.member(outlines[i], where, "patch"), where + ".patch");
+      if (d.outlines.count(patch)) r.fail(where + ".patch", "patch " + std::to_string(patch) + " has two outlines");
+      const json& polygon = r.array(r.member(outlines[i], where, "polygon"), where + ".polygon");
+      Polygon2& outline = d.outlines[patch];
+      for (size_t k = 0; k < polygon.size(); ++k) outline.push_back(r.vec2(polygon[k], at(where + ".polygon", k)));
+    }
+    try {
+      apply_outlines(d.mechanism, d.outlines);
+    } catch (const Error& e) {
+      r.fail("outlines", e.what());
+    }
+  }
+  if (j.contains("refinement")) {
+    if (!j["refinement"].is_object()) r.fail("refinement", "expected an object");
+    d.refinement = j["refinement"];
   }
   if (derived == Derived::Verify) {
     if (j.contains("patches")) check_patches(r, j["patches"], d.mechanism);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace popup {
 
@@ -157,6 +158,24 @@ double interval_overlap(double a0, double a1, double b0, double b1) {
   if (a0 > a1) std::swap(a0, a1);
   if (b0 > b1) std::swap(b0, b1);
   return std::max(0.0, std::min(a1, b1) - std::max(a0, b0));
+}
+
+double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double s = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + s * ab)).norm();
+}
+
+double distance_to_boundary(const Polygon2& polygon, const Vec2& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < polygon.size(); ++i)
+    best = std::min(best, distance_to_segment(p, polygon[i], polygon[(i + 1) % polygon.size()]));
+  return best;
+}
+
+bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance) {
+  return contains(polygon, p) || distance_to_boundary(polygon, p) <= tolerance;
 }
 
 }  // namespace popup

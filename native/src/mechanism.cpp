@@ -44,20 +44,6 @@ Vec2 centroid(const Polygon2& polygon) {
   return sum / static_cast<double>(polygon.size());
 }
 
-double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double s = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (p - (a + s * ab)).norm();
-}
-
-bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance) {
-  if (contains(polygon, p)) return true;
-  for (size_t i = 0; i < polygon.size(); ++i)
-    if (distance_to_segment(p, polygon[i], polygon[(i + 1) % polygon.size()]) <= tolerance) return true;
-  return false;
-}
-
 std::string fmt(double value) {
   std::ostringstream out;
   out.precision(4);

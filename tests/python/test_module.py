@@ -233,3 +233,36 @@ def test_load_pattern_errors(native, tmp_path):
     write_png_rgba(empty, np.zeros((64, 64, 4), np.uint8))  # all transparent: no shape
     with pytest.raises(native.PopupError, match="empty.png"):
         native.load_pattern(str(empty))
+
+
+# --- outlines: refined or hand-edited patches ----------------------------------
+
+def with_outline(design, patch, polygon):
+    """The design (tree only) with one patch's outline replaced."""
+    edited = {k: v for k, v in design.items() if k not in ("patches", "hinges", "slits", "motion")}
+    edited["outlines"] = [{"patch": patch, "polygon": polygon}]
+    return json.dumps(edited)
+
+
+def test_an_outline_moving_a_hinge_corner_is_a_broken_hinge(native, simulated):
+    design = simulated["pm_root"]
+    polygon = [list(v) for v in design["patches"][2]["polygon"]]
+    polygon[0][0] += 3.0
+    with pytest.raises(native.PopupError, match=r"outlines: patch 2 \(T3 of node 0\): broken hinge"):
+        native.validate_design(with_outline(design, 2, polygon))
+
+
+def test_an_outline_swept_under_the_page_is_a_collision(native, simulated):
+    design = simulated["ep_on_pm"]
+    ep = next(p for p in design["patches"] if p["role"] == "extended" and p["id"] == 5)
+    a, b = ep["polygon"][0], ep["polygon"][1]
+    ex, ey = b[0] - a[0], b[1] - a[1]
+    length = (ex * ex + ey * ey) ** 0.5
+    tip = [(a[0] + b[0]) / 2 + 40 * ey / length, (a[1] + b[1]) / 2 - 40 * ex / length]  # 40 mm out of the edge
+    spiked = [a, [a[0] + 0.45 * ex, a[1] + 0.45 * ey], tip, [a[0] + 0.55 * ex, a[1] + 0.55 * ey]] + ep["polygon"][1:]
+    untouched = json.loads(native.check(with_outline(design, 5, ep["polygon"])))
+    edited = json.loads(native.check(with_outline(design, 5, spiked)))
+    assert untouched["collision_free"]
+    assert not edited["collision_free"]
+    assert [5, None] in [c["patches"] for c in edited["collisions"]]
+    assert json.loads(native.validate_design(with_outline(design, 5, spiked)))["patches"][5]["polygon"] == spiked

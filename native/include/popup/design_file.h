@@ -14,10 +14,14 @@
 //   energy {E, Ec, Ea, Ef, collision_free}                      (once solved)
 //   alternatives [{energy, linkage_tree}], solve {preset, evaluations, ...}
 //   textures [{patch, face, path, origin, size}]                (once painted)
+//   outlines [{patch, polygon}]      replacing the tree's outline of a patch
+//   refinement {before, after, cropped_patches, removed_mm2}      (once refined)
 //
 // The linkage tree is the source of truth: reading rebuilds the patches,
-// hinges and slits from it and refuses a file whose stored geometry does not
-// match, saying what and where (unless told the caller recomputes them).
+// hinges and slits from it, replaces the outlines the file gives
+// (patch_outline.h: refinement, hand edits) and refuses a file whose stored
+// geometry does not match, saying what and where (unless told the caller
+// recomputes them).
 #pragma once
 
 #include <optional>
@@ -28,6 +32,7 @@
 #include "popup/energy.h"
 #include "popup/mechanism.h"
 #include "popup/motion.h"
+#include "popup/patch_outline.h"
 
 namespace popup {
 
@@ -54,11 +59,16 @@ struct Design {
   // image's top-left corner in the patch's flat frame, mm), size [w, h] mm},
   // and one for the page under the pop-up (patch null, page coordinates).
   nlohmann::json textures = nlohmann::json::array();
+  // Outlines replacing the tree's for some patches; applied to `mechanism`.
+  Outlines outlines;
+  // What refinement did (refinement.h), kept as written.
+  nlohmann::json refinement = nlohmann::json::object();
 
   bool ground_collision() const { return options.value("ground_collision", false); }
 };
 
-// Rebuilds the mechanism from the tree and samples its motion.
+// Rebuilds the mechanism from the tree (with the design's outlines) and
+// samples its motion.
 void simulate(Design& design, const MotionOptions& options = {});
 
 nlohmann::json to_json(const Design& design);

@@ -48,6 +48,11 @@ double intersection_area_with_convex(const Polygon2& polygon, const Polygon2& co
 Polygon2 clip_to_left_of(const Polygon2& polygon, const Line2& line);
 // Triangles (as vertex index triples) covering a simple polygon (ear clipping).
 std::vector<std::array<int, 3>> triangulate(const Polygon2& polygon);
+// Distance from a point to the segment [a, b], and to a polygon's boundary.
+double distance_to_segment(const Vec2& p, const Vec2& a, const Vec2& b);
+double distance_to_boundary(const Polygon2& polygon, const Vec2& p);
+// Inside, or within `tolerance` of the boundary.
+bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance);
 // Length of the overlap of two intervals [a0, a1] and [b0, b1] (given in any order).
 double interval_overlap(double a0, double a1, double b0, double b1);
 
