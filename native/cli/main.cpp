@@ -11,6 +11,7 @@
 #include "popup/design_file.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
+#include "popup/design_from_pictures.h"
 #include "popup/painting.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
@@ -69,6 +70,8 @@ constexpr const char* kSolveUsage =
     "  --threads N             worker threads (default: every core)\n"
     "  --time-limit S          stop after S seconds, keeping the best so far\n"
     "  --alternatives K        designs to keep, 1..20 (default 3)\n"
+    "  --no-refine             keep the patches whole (by default the paper\n"
+    "                          outside both pictures is cut away)\n"
     "\n"
     "Exits 1 when no collision-free design is found (the best attempt is still\n"
     "written, marked as colliding).\n";
@@ -221,12 +224,13 @@ int solve_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv,
                                {"-o", "--output", "--preset", "--seed", "--max-mechanisms", "--max-extended",
                                 "--page-size", "--threads", "--time-limit", "--alternatives"},
-                               kSolveUsage, {"--ground-collision"});
+                               kSolveUsage, {"--ground-collision", "--no-refine"});
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
   const std::string out = output_path(args, "solve needs -o DESIGN.json");
   auto flag = [&](const char* name) { return args.flags.count(name) ? args.flags.at(name) : std::string(); };
 
-  popup::SolveOptions options;
+  popup::DesignOptions request;
+  popup::SolveOptions& options = request.solve;
   if (!flag("--preset").empty()) {
     if (flag("--preset") != "fast" && flag("--preset") != "paper")
       throw UsageError{"--preset takes fast or paper, not '" + flag("--preset") + "'"};
@@ -239,63 +243,39 @@ int solve_command(int argc, char** argv) {
   if (!flag("--alternatives").empty()) options.alternatives = whole_number("--alternatives", flag("--alternatives"), 1, 20);
   if (!flag("--time-limit").empty()) options.time_limit_s = positive_number("--time-limit", flag("--time-limit"));
   options.ground_collision = args.flags.count("--ground-collision") > 0;
-  popup::PageOptions page;
-  if (!flag("--page-size").empty()) page_size(flag("--page-size"), page.width_mm, page.height_mm);
-
-  popup::Pattern source = popup::load_pattern(args.positional[0]);
-  popup::Pattern target = popup::load_pattern(args.positional[1]);
-  popup::place_on_page(source, target, page);
+  request.refine = args.flags.count("--no-refine") == 0;
+  if (!flag("--page-size").empty()) page_size(flag("--page-size"), request.page.width_mm, request.page.height_mm);
 
   // Progress: a line redrawn on a terminal, a line every few seconds otherwise.
   const bool terminal = isatty(STDERR_FILENO);
   auto last_line = std::chrono::steady_clock::now();
-  const popup::SolveResult result = popup::solve(source, target, options, [&](const popup::Progress& p) {
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_line > (terminal ? std::chrono::milliseconds(200) : std::chrono::milliseconds(5000))) {
-      last_line = now;
-      std::fprintf(stderr, "%s%5.1f%%  best E %.4f  %lld evaluations  %.1f s%s", terminal ? "\r" : "",
-                   100.0 * p.fraction, p.best_energy, p.evaluations, p.seconds, terminal ? "   " : "\n");
-    }
-    return true;
-  });
+  const popup::Design design =
+      popup::design_from_pictures(args.positional[0], args.positional[1], request, [&](const popup::Progress& p) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_line > (terminal ? std::chrono::milliseconds(200) : std::chrono::milliseconds(5000))) {
+          last_line = now;
+          std::fprintf(stderr, "%s%5.1f%%  best E %.4f  %lld evaluations  %.1f s%s", terminal ? "\r" : "",
+                       100.0 * p.fraction, p.best_energy, p.evaluations, p.seconds, terminal ? "   " : "\n");
+        }
+        return true;
+      });
   if (terminal) std::fprintf(stderr, "\n");
-  if (result.solutions.empty())
-    throw popup::Error("no valid design found for these pictures; try more mechanisms or extended patches");
-
-  const popup::Solution& best = result.solutions.front();
-  popup::Design design;
-  design.page_width_mm = page.width_mm;
-  design.page_height_mm = page.height_mm;
-  design.source = popup::PatternReference{args.positional[0], source.bounds_mm()};
-  design.target = popup::PatternReference{args.positional[1], target.bounds_mm()};
-  design.options = {{"preset", popup::to_string(options.preset)},
-                    {"seed", options.seed},
-                    {"max_mechanisms", options.max_mechanisms},
-                    {"max_extended", options.max_extended},
-                    {"ground_collision", options.ground_collision},
-                    {"time_limit", options.time_limit_s},
-                    {"alternatives", options.alternatives}};
-  design.tree = best.tree;
-  popup::simulate(design);
-  design.energy = best.energy;
-  for (size_t i = 1; i < result.solutions.size(); ++i)
-    design.alternatives.push_back({{"energy", popup::energy_to_json(result.solutions[i].energy)},
-                                   {"configuration", result.solutions[i].configuration.describe()},
-                                   {"linkage_tree", popup::tree_to_json(result.solutions[i].tree)}});
-  const popup::SolveStats& stats = result.stats;
-  design.solve = {{"preset", popup::to_string(options.preset)},
-                  {"configuration", best.configuration.describe()},
-                  {"evaluations", stats.evaluations},
-                  {"seconds", stats.seconds},
-                  {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
-                  {"configurations", stats.configurations},
-                  {"cancelled", stats.cancelled},
-                  {"timed_out", stats.timed_out}};
   popup::write_design(design, out);
-  const popup::EnergyTerms& e = best.energy;
+  const popup::EnergyTerms& e = *design.energy;
   std::printf("wrote %s: E %.4f (Ec %.4f, Ea %.4f, Ef %.4f), %s, %s; %lld evaluations in %.1f s%s\n", out.c_str(), e.E,
-              e.Ec, e.Ea, e.Ef, e.collision_free ? "collision-free" : "COLLIDING", best.configuration.describe().c_str(),
-              stats.evaluations, stats.seconds, stats.timed_out ? " (time limit reached)" : "");
+              e.Ec, e.Ea, e.Ef, e.collision_free ? "collision-free" : "COLLIDING",
+              design.solve["configuration"].get<std::string>().c_str(), design.solve["evaluations"].get<long long>(),
+              design.solve["seconds"].get<double>(), design.solve["timed_out"].get<bool>() ? " (time limit reached)" : "");
+  if (!design.refinement.empty()) {
+    const nlohmann::json& r = design.refinement;
+    if (r.contains("undone"))
+      std::printf("refinement undone: %s\n", r["undone"].get<std::string>().c_str());
+    else
+      std::printf("refined %zu patches: %.0f mm^2 of paper cut; redundant %.0f + %.0f mm^2 -> %.0f + %.0f mm^2\n",
+                  r["cropped_patches"].size(), r["removed_mm2"].get<double>(), r["before"]["redundant_mm2"][0].get<double>(),
+                  r["before"]["redundant_mm2"][1].get<double>(), r["after"]["redundant_mm2"][0].get<double>(),
+                  r["after"]["redundant_mm2"][1].get<double>());
+  }
   if (!e.collision_free) {
     std::fprintf(stderr, "popup-book: no collision-free design found; the best attempt, written, collides\n");
     return 1;

@@ -7,6 +7,7 @@
 #include "popup/collision.h"
 #include "popup/degrees_of_freedom.h"
 #include "popup/design_file.h"
+#include "popup/design_from_pictures.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
 #include "popup/pattern.h"
@@ -100,8 +101,10 @@ py::dict load_pattern(const std::string& path) {
 // with it held and may return False to cancel.
 std::string solve(const std::string& source_path, const std::string& target_path, const std::string& preset,
                   std::uint64_t seed, int max_mechanisms, int max_extended, bool ground_collision, double page_width,
-                  double page_height, int threads, double time_limit, int alternatives, py::object progress) {
-  popup::SolveOptions options;
+                  double page_height, int threads, double time_limit, int alternatives, bool refine,
+                  py::object progress) {
+  popup::DesignOptions request;
+  popup::SolveOptions& options = request.solve;
   options.preset = popup::preset_from_string(preset);
   options.seed = seed;
   options.max_mechanisms = max_mechanisms;
@@ -110,47 +113,19 @@ std::string solve(const std::string& source_path, const std::string& target_path
   options.threads = threads;
   options.time_limit_s = time_limit;
   options.alternatives = alternatives;
-  options.validate();
-  popup::PageOptions page;
-  page.width_mm = page_width;
-  page.height_mm = page_height;
-  popup::Pattern source = popup::load_pattern(source_path);
-  popup::Pattern target = popup::load_pattern(target_path);
-  popup::place_on_page(source, target, page);
-  popup::SolveResult result;
+  request.page.width_mm = page_width;
+  request.page.height_mm = page_height;
+  request.refine = refine;
+  popup::Design design;
   {
     py::gil_scoped_release release;
-    result = popup::solve(source, target, options, [&](const popup::Progress& p) {
+    design = popup::design_from_pictures(source_path, target_path, request, [&](const popup::Progress& p) {
       if (progress.is_none()) return true;
       py::gil_scoped_acquire acquire;
       const py::object keep_going = progress(p.fraction, p.best_energy);
       return keep_going.is_none() || keep_going.cast<bool>();
     });
   }
-  if (result.solutions.empty()) throw popup::Error("no valid design found for these pictures");
-  popup::Design design;
-  design.page_width_mm = page.width_mm;
-  design.page_height_mm = page.height_mm;
-  design.source = popup::PatternReference{source_path, source.bounds_mm()};
-  design.target = popup::PatternReference{target_path, target.bounds_mm()};
-  design.options = {{"preset", preset}, {"seed", seed}, {"max_mechanisms", max_mechanisms},
-                    {"max_extended", max_extended}, {"ground_collision", ground_collision}};
-  design.tree = result.solutions.front().tree;
-  {
-    py::gil_scoped_release release;
-    popup::simulate(design);
-  }
-  design.energy = result.solutions.front().energy;
-  for (size_t i = 1; i < result.solutions.size(); ++i)
-    design.alternatives.push_back({{"energy", popup::energy_to_json(result.solutions[i].energy)},
-                                   {"configuration", result.solutions[i].configuration.describe()},
-                                   {"linkage_tree", popup::tree_to_json(result.solutions[i].tree)}});
-  design.solve = {{"preset", preset},
-                  {"configuration", result.solutions.front().configuration.describe()},
-                  {"evaluations", result.stats.evaluations},
-                  {"seconds", result.stats.seconds},
-                  {"cancelled", result.stats.cancelled},
-                  {"timed_out", result.stats.timed_out}};
   return popup::to_json(design).dump();
 }
 
@@ -177,7 +152,8 @@ PYBIND11_MODULE(_popup_native, m) {
   m.def("solve", &solve, py::arg("source"), py::arg("target"), py::arg("preset") = "fast", py::arg("seed") = 1,
         py::arg("max_mechanisms") = 5, py::arg("max_extended") = 12, py::arg("ground_collision") = false,
         py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
-        py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("progress") = py::none(),
+        py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("refine") = true,
+        py::arg("progress") = py::none(),
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");
 }

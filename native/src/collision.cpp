@@ -50,14 +50,17 @@ using Triangle = std::array<Vec3, 3>;
 
 // Shrinks a triangle towards its incentre so that every edge moves inwards
 // by `by`, or by half its inradius if it is thinner than that (a sliver still
-// takes part); returns false only for a degenerate triangle.
+// takes part); returns false for a degenerate triangle: thinner than
+// kDegenerateMm, where rounding decides its normal, it holds no paper (ear
+// clipping makes such triangles of collinear vertices).
 bool erode(Triangle& tri, double by) {
   const double a = (tri[1] - tri[2]).norm(), b = (tri[2] - tri[0]).norm(), c = (tri[0] - tri[1]).norm();
   const double perimeter = a + b + c;
   const double area = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).norm();
   if (perimeter <= 0) return false;
   const double inradius = 2.0 * area / perimeter;
-  if (inradius <= 0) return false;
+  constexpr double kDegenerateMm = 1e-7;
+  if (inradius <= kDegenerateMm) return false;
   by = std::min(by, 0.5 * inradius);
   const Vec3 incentre = (a * tri[0] + b * tri[1] + c * tri[2]) / perimeter;
   const double scale = (inradius - by) / inradius;

@@ -68,6 +68,18 @@ constexpr double kNoBound = 1e300;
 
 struct Cancelled {};
 
+}  // namespace
+
+EnergyOptions final_energy_options(const SolveOptions& options) {
+  EnergyOptions energy;
+  energy.raster_mm = options.final_raster_mm;
+  energy.ground_collision = options.ground_collision;
+  energy.collision.max_step_mm = options.final_collision_step_mm;
+  return energy;
+}
+
+namespace {
+
 class Search {
  public:
   Search(const Pattern& source, const Pattern& target, const SolveOptions& options, const ProgressCallback& progress)
@@ -80,11 +92,7 @@ class Search {
     search.collision.max_samples = 256;  // a coarse look; the reported designs get the fine one
     search.collision.require_step_bound = false;
     search_model_ = std::make_unique<EnergyModel>(source, target, search);
-    EnergyOptions final_options = search;
-    final_options.raster_mm = options.final_raster_mm;
-    final_options.collision = CollisionOptions{};
-    final_options.collision.max_step_mm = options.final_collision_step_mm;
-    final_model_ = std::make_unique<EnergyModel>(source, target, final_options);
+    final_model_ = std::make_unique<EnergyModel>(source, target, final_energy_options(options));
     space_.pull_tab = options.pull_tab;
     const Polygon2 a = source.outline_mm(), b = target.outline_mm();
     double extent = 0.0;

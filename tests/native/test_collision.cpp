@@ -109,5 +109,14 @@ TEST(Collision, ASamplingCutShortRulesNothingOut) {
   EXPECT_LE(full.largest_step_mm, 0.1);
 }
 
+// Refined outlines can hold runs of collinear vertices, whose ear-clipped
+// triangles have no area: they must not report crossings. (Patches 1 and 3
+// are the rockers of a PM, on parallel planes that never meet.)
+TEST(Collision, ZeroAreaTrianglesOfCollinearVerticesCrossNothing) {
+  const Design d = read_design(testing::fixture_path("collinear_outline"));
+  ASSERT_EQ(d.outlines.size(), 2u);
+  EXPECT_TRUE(find_collisions(d.mechanism).collision_free);
+}
+
 }  // namespace
 }  // namespace popup

@@ -43,6 +43,31 @@ def test_solve_writes_a_checked_design(solved, cli):
     assert run_cli(cli, "check", out).returncode == 0
 
 
+def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp_path):
+    design = load(solved[0])
+    refinement = design["refinement"]
+    assert "refined" in solved[1].stdout
+    assert "undone" not in refinement
+    cropped = refinement["cropped_patches"]
+    assert cropped and sorted(o["patch"] for o in design["outlines"]) == cropped
+    roles = {p["id"]: p["role"] for p in design["patches"]}
+    assert all(roles[i] not in ("ground", "tab", "slide") for i in cropped)
+    for state in (0, 1):
+        assert refinement["after"]["redundant_mm2"][state] <= refinement["before"]["redundant_mm2"][state]
+        assert refinement["after"]["unrepresented_mm2"][state] <= refinement["before"]["unrepresented_mm2"][state] + 1e-6
+    assert refinement["removed_mm2"] > 0
+    # The energy is the refined design's; the search's is kept beside it.
+    assert design["solve"]["energy_unrefined"]["E"] != design["energy"]["E"]
+
+    whole = tmp_path / "whole.json"
+    done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", whole, *QUICK, "--no-refine")
+    assert done.returncode == 0, done.stderr
+    unrefined = load(whole)
+    assert "outlines" not in unrefined and "refinement" not in unrefined
+    assert unrefined["linkage_tree"] == design["linkage_tree"]
+    assert unrefined["energy"] == design["solve"]["energy_unrefined"]
+
+
 def test_alternatives_are_ranked_and_distinct(solved):
     design = load(solved[0])
     alternatives = design["alternatives"]

@@ -102,6 +102,9 @@ struct Progress {
 // cancel (the best designs so far are kept).
 using ProgressCallback = std::function<bool(const Progress&)>;
 
+// The energy the reported designs are scored with (fine raster and collision sampling).
+EnergyOptions final_energy_options(const SolveOptions& options);
+
 SolveResult solve(const Pattern& source, const Pattern& target, const SolveOptions& options,
                   const ProgressCallback& progress = {});
 

@@ -1,0 +1,56 @@
+#include "popup/design_from_pictures.h"
+
+#include "popup/error.h"
+
+namespace popup {
+
+Design design_from_pictures(const std::string& source_path, const std::string& target_path,
+                            const DesignOptions& options, const ProgressCallback& progress) {
+  options.solve.validate();
+  Pattern source = load_pattern(source_path);
+  Pattern target = load_pattern(target_path);
+  place_on_page(source, target, options.page);
+  const SolveResult result = solve(source, target, options.solve, progress);
+  if (result.solutions.empty())
+    throw Error("no valid design found for these pictures; try more mechanisms or extended patches");
+
+  const Solution& best = result.solutions.front();
+  const SolveOptions& o = options.solve;
+  Design design;
+  design.page_width_mm = options.page.width_mm;
+  design.page_height_mm = options.page.height_mm;
+  design.source = PatternReference{source_path, source.bounds_mm()};
+  design.target = PatternReference{target_path, target.bounds_mm()};
+  design.options = {{"preset", to_string(o.preset)},   {"seed", o.seed},
+                    {"max_mechanisms", o.max_mechanisms}, {"max_extended", o.max_extended},
+                    {"ground_collision", o.ground_collision}, {"time_limit", o.time_limit_s},
+                    {"alternatives", o.alternatives}, {"refine", options.refine}};
+  design.tree = best.tree;
+  simulate(design);
+  design.energy = best.energy;
+  if (options.refine) {
+    const RefinementReport report = refine(design, source, target, options.refinement);
+    if (!report.cropped_patches.empty()) {
+      // Cutting paper changes the areas and the flip term: score it again,
+      // as the solver scored its designs.
+      design.energy = EnergyModel(source, target, final_energy_options(o)).evaluate(design.mechanism);
+    }
+  }
+  for (size_t i = 1; i < result.solutions.size(); ++i)
+    design.alternatives.push_back({{"energy", energy_to_json(result.solutions[i].energy)},
+                                   {"configuration", result.solutions[i].configuration.describe()},
+                                   {"linkage_tree", tree_to_json(result.solutions[i].tree)}});
+  const SolveStats& stats = result.stats;
+  design.solve = {{"preset", to_string(o.preset)},
+                  {"configuration", best.configuration.describe()},
+                  {"evaluations", stats.evaluations},
+                  {"seconds", stats.seconds},
+                  {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
+                  {"configurations", stats.configurations},
+                  {"cancelled", stats.cancelled},
+                  {"timed_out", stats.timed_out},
+                  {"energy_unrefined", energy_to_json(best.energy)}};
+  return design;
+}
+
+}  // namespace popup
