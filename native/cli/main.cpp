@@ -11,14 +11,12 @@
 #include "popup/design_file.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
-#include "popup/painting.h"
+#include "popup/design_painting.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
 #include <chrono>
 #include <cmath>
-#include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 namespace {
@@ -303,16 +301,6 @@ int solve_command(int argc, char** argv) {
   return 0;
 }
 
-// A picture placed where the design says it lies on the page.
-popup::Pattern placed_picture(const popup::PatternReference& ref, const std::filesystem::path& design_dir) {
-  std::filesystem::path path = ref.path;
-  if (path.is_relative() && !std::filesystem::exists(path)) path = design_dir / path;
-  popup::Pattern p = popup::load_pattern(path.string());
-  p.placement.mm_per_px = (ref.bounds[2] - ref.bounds[0]) / p.width_px();
-  p.placement.origin_mm = popup::Vec2(ref.bounds[0], ref.bounds[3]);
-  return p;
-}
-
 int paint_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi"}, kPaintUsage);
   if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
@@ -320,41 +308,9 @@ int paint_command(int argc, char** argv) {
   popup::PaintOptions options;
   if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 10, 1200);
 
-  popup::Design design = popup::read_design(args.positional[0]);
-  if (!design.source || !design.target)
-    throw popup::Error(args.positional[0] + ": the design has no pictures to paint from (popup-book solve makes one)");
-  const std::filesystem::path design_dir = std::filesystem::absolute(args.positional[0]).parent_path();
-  const popup::Pattern source = placed_picture(*design.source, design_dir);
-  const popup::Pattern target = placed_picture(*design.target, design_dir);
-  const std::vector<popup::FaceTexture> faces = popup::paint_faces(design.mechanism, source, target, options);
-
-  const std::filesystem::path out_path = std::filesystem::absolute(out);
-  const std::string folder_name = out_path.stem().string() + "_textures";
-  const std::filesystem::path folder = out_path.parent_path() / folder_name;
-  std::filesystem::create_directories(folder);
-  design.textures = nlohmann::json::array();
-  for (const popup::FaceTexture& f : faces) {
-    const std::string name = "patch" + std::to_string(f.patch) + (f.face > 0 ? "_front.png" : "_back.png");
-    if (!cv::imwrite((folder / name).string(), f.image))
-      throw popup::Error("cannot write texture '" + (folder / name).string() + "'");
-    design.textures.push_back({{"patch", f.patch},
-                               {"face", f.face > 0 ? "front" : "back"},
-                               {"path", folder_name + "/" + name},
-                               {"origin", {f.origin_mm.x(), f.origin_mm.y()}},
-                               {"size", {f.image.cols * f.mm_per_px, f.image.rows * f.mm_per_px}}});
-  }
-  const popup::FaceTexture page =
-      popup::paint_page(design.mechanism, source, target, design.page_width_mm, design.page_height_mm, options);
-  if (!cv::imwrite((folder / "page.png").string(), page.image))
-    throw popup::Error("cannot write texture '" + (folder / "page.png").string() + "'");
-  design.textures.push_back({{"patch", nullptr},
-                             {"face", "front"},
-                             {"path", folder_name + "/page.png"},
-                             {"origin", {page.origin_mm.x(), page.origin_mm.y()}},
-                             {"size", {page.image.cols * page.mm_per_px, page.image.rows * page.mm_per_px}}});
-  popup::write_design(design, out);
-  std::cout << "wrote " << out << " and " << faces.size() << " face textures and the page's at " << options.dpi
-            << " dpi in " << folder.string() << "\n";
+  const popup::PaintedDesign painted = popup::paint_design_file(args.positional[0], out, options);
+  std::cout << "wrote " << out << " and " << painted.faces << " face textures and the page's at " << options.dpi
+            << " dpi in " << painted.folder << "\n";
   return 0;
 }
 

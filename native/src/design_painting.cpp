@@ -1,0 +1,61 @@
+#include "popup/design_painting.h"
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "popup/design_file.h"
+#include "popup/error.h"
+
+namespace popup {
+
+namespace {
+
+// A picture placed where the design says it lies on the page.
+Pattern placed_picture(const PatternReference& ref, const std::filesystem::path& design_dir) {
+  std::filesystem::path path = ref.path;
+  if (path.is_relative() && !std::filesystem::exists(path)) path = design_dir / path;
+  Pattern p = load_pattern(path.string());
+  p.placement.mm_per_px = (ref.bounds[2] - ref.bounds[0]) / p.width_px();
+  p.placement.origin_mm = Vec2(ref.bounds[0], ref.bounds[3]);
+  return p;
+}
+
+nlohmann::json texture_entry(const FaceTexture& f, const std::string& path) {
+  return {{"patch", f.patch < 0 ? nlohmann::json(nullptr) : nlohmann::json(f.patch)},
+          {"face", f.face > 0 ? "front" : "back"},
+          {"path", path},
+          {"origin", {f.origin_mm.x(), f.origin_mm.y()}},
+          {"size", {f.image.cols * f.mm_per_px, f.image.rows * f.mm_per_px}}};
+}
+
+}  // namespace
+
+PaintedDesign paint_design_file(const std::string& design_path, const std::string& out_path,
+                                const PaintOptions& options) {
+  Design design = read_design(design_path);
+  if (!design.source || !design.target)
+    throw Error(design_path + ": the design has no pictures to paint from (popup-book solve makes one)");
+  const std::filesystem::path design_dir = std::filesystem::absolute(design_path).parent_path();
+  const Pattern source = placed_picture(*design.source, design_dir);
+  const Pattern target = placed_picture(*design.target, design_dir);
+  const std::vector<FaceTexture> faces = paint_faces(design.mechanism, source, target, options);
+
+  const std::filesystem::path out = std::filesystem::absolute(out_path);
+  const std::string folder_name = out.stem().string() + "_textures";
+  const std::filesystem::path folder = out.parent_path() / folder_name;
+  std::filesystem::create_directories(folder);
+  auto write = [&](const FaceTexture& f, const std::string& name) {
+    if (!cv::imwrite((folder / name).string(), f.image))
+      throw Error("cannot write texture '" + (folder / name).string() + "'");
+    design.textures.push_back(texture_entry(f, folder_name + "/" + name));
+  };
+  design.textures = nlohmann::json::array();
+  for (const FaceTexture& f : faces)
+    write(f, "patch" + std::to_string(f.patch) + (f.face > 0 ? "_front.png" : "_back.png"));
+  write(paint_page(design.mechanism, source, target, design.page_width_mm, design.page_height_mm, options),
+        "page.png");
+  write_design(design, out.string());
+  return {static_cast<int>(faces.size()), folder.string()};
+}
+
+}  // namespace popup
