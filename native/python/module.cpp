@@ -7,8 +7,10 @@
 #include "popup/collision.h"
 #include "popup/degrees_of_freedom.h"
 #include "popup/design_file.h"
+#include "popup/design_painting.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
+#include "popup/motion.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
@@ -154,6 +156,36 @@ std::string solve(const std::string& source_path, const std::string& target_path
   return popup::to_json(design).dump();
 }
 
+// Poses of every patch at each t (closed-form kinematics), 16 numbers row-major.
+std::vector<std::vector<std::vector<double>>> poses_at(const std::string& design_json, const std::vector<double>& ts) {
+  const popup::Design design = parse(design_json);
+  for (double t : ts)
+    if (!(t >= 0.0 && t <= 1.0)) throw popup::Error("poses_at: every t must lie in [0, 1], got " + std::to_string(t));
+  std::vector<std::vector<std::vector<double>>> out;
+  out.reserve(ts.size());
+  py::gil_scoped_release release;
+  for (double t : ts) {
+    std::vector<std::vector<double>> per_patch;
+    for (const popup::Pose& pose : popup::patch_poses(design.mechanism, t)) {
+      const Eigen::Matrix4d m = pose.matrix();
+      std::vector<double> row_major(16);
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) row_major[4 * r + c] = m(r, c);
+      per_patch.push_back(std::move(row_major));
+    }
+    out.push_back(std::move(per_patch));
+  }
+  return out;
+}
+
+int paint(const std::string& design_path, const std::string& out_path, double dpi) {
+  popup::PaintOptions options;
+  if (!(dpi >= 10 && dpi <= 1200)) throw popup::Error("dpi must lie in 10..1200");
+  options.dpi = dpi;
+  py::gil_scoped_release release;
+  return popup::paint_design_file(design_path, out_path, options).faces;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_popup_native, m) {
@@ -179,5 +211,10 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
         py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("progress") = py::none(),
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
+  m.def("poses_at", &poses_at, py::arg("design_json"), py::arg("ts"),
+        "Poses of every patch at each state t in [0, 1]: [per t][per patch] 16 numbers row-major (mm).");
+  m.def("paint", &paint, py::arg("design_path"), py::arg("out_path"), py::arg("dpi") = 300.0,
+        "Paints both faces of every patch and the page; writes the PNGs beside out_path and the design\n"
+        "with its textures there. Returns the number of face textures.");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");
 }

@@ -233,3 +233,48 @@ def test_load_pattern_errors(native, tmp_path):
     write_png_rgba(empty, np.zeros((64, 64, 4), np.uint8))  # all transparent: no shape
     with pytest.raises(native.PopupError, match="empty.png"):
         native.load_pattern(str(empty))
+
+
+# --- poses_at and paint (what the add-on bakes and textures with) ---------------
+
+def test_poses_at_matches_the_sampled_motion(native, simulated):
+    design = simulated["figure9"]
+    ts = design["motion"]["t"][::17] + [design["motion"]["t"][-1]]
+    got = np.asarray(native.poses_at(json.dumps(design), ts))
+    stored = poses(design)[list(range(0, len(design["motion"]["t"]), 17)) + [-1]]
+    assert got.shape == (len(ts), len(design["patches"]), 16)
+    assert np.abs(got.reshape(stored.shape) - stored).max() < 1e-9
+    # Between samples too: the ground never moves, and every pose stays rigid.
+    between = np.asarray(native.poses_at(json.dumps(design), [0.123, 0.777])).reshape(2, -1, 4, 4)
+    assert np.allclose(between[:, 0], np.eye(4))
+    rotations = between[:, :, :3, :3]
+    assert np.allclose(np.einsum("spij,spkj->spik", rotations, rotations), np.eye(3), atol=1e-9)
+
+
+def test_poses_at_refuses_states_outside_the_motion(native, simulated):
+    for t in (-0.1, 1.5, float("nan")):
+        with pytest.raises(native.PopupError, match="t must lie in"):
+            native.poses_at(json.dumps(simulated["pm_root"]), [0.5, t])
+
+
+def test_paint_binding_writes_textures(native, tmp_path):
+    source, target = tmp_path / "disk.png", tmp_path / "square.png"
+    yy, xx = np.mgrid[0:128, 0:128]
+    disk = np.zeros((128, 128, 4), np.uint8)
+    disk[(xx - 64) ** 2 + (yy - 64) ** 2 < 50 ** 2] = (200, 40, 30, 255)
+    square = np.zeros((128, 128, 4), np.uint8)
+    square[20:108, 20:108] = (30, 160, 40, 255)
+    write_png_rgba(source, disk)
+    write_png_rgba(target, square)
+    design_path = tmp_path / "design.json"
+    design_path.write_text(native.solve(str(source), str(target), max_mechanisms=1, max_extended=0, seed=2))
+    out = tmp_path / "painted.json"
+    faces = native.paint(str(design_path), str(out), 40)
+    painted = load(out)
+    assert faces == 2 * len(painted["patches"])
+    assert len(painted["textures"]) == faces + 1  # and the page
+    assert all((tmp_path / t["path"]).exists() for t in painted["textures"])
+    with pytest.raises(native.PopupError, match="dpi"):
+        native.paint(str(design_path), str(out), 5)
+    with pytest.raises(native.PopupError, match="no pictures"):
+        native.paint(str(FIGURE9), str(tmp_path / "bare.json"), 40)
