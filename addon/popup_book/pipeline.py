@@ -1,0 +1,141 @@
+"""From pictures to a baked pop-up, shared by the operators and the
+headless script (no UI here)."""
+import json
+import os
+import time
+
+import bpy
+
+from . import bake, scene as popup_scene
+
+
+def solve_arguments(settings):
+    """The solver's arguments from the panel's settings, the pictures checked first."""
+    source, target = bpy.path.abspath(settings.source), bpy.path.abspath(settings.target)
+    for label, path in (("source", source), ("target", target)):
+        if not path.strip():
+            raise ValueError("choose a %s picture first" % label)
+        if not os.path.isfile(path):
+            raise OSError("the %s picture '%s' does not exist" % (label, path))
+    return dict(source=source, target=target, preset=settings.preset, seed=settings.seed,
+                max_mechanisms=settings.max_mechanisms, max_extended=settings.max_extended,
+                ground_collision=settings.ground_collision, page_width=settings.page_width,
+                page_height=settings.page_height, threads=settings.threads, time_limit=settings.time_limit)
+
+
+class Progress:
+    """The solver's progress callback: keeps the latest numbers, asks to stop
+    when cancelled, and prints (in the background) now and then."""
+
+    def __init__(self, echo=False):
+        self.fraction, self.best_energy = 0.0, None
+        self.cancelled = False
+        self.started = time.monotonic()
+        self._echo, self._last_print = echo, -1.0
+
+    def elapsed(self):
+        return time.monotonic() - self.started
+
+    def __call__(self, fraction, best_energy):
+        self.fraction, self.best_energy = fraction, best_energy
+        if self._echo and (fraction >= 1.0 or self.elapsed() - self._last_print >= 1.0):
+            self._last_print = self.elapsed()
+            best = "-" if best_energy is None or best_energy != best_energy else "%.4f" % best_energy
+            print("popup: solving %3.0f%%  best energy %s  %.1f s" % (100 * fraction, best, self.elapsed()),
+                  flush=True)
+        return not self.cancelled
+
+
+def solve(native, arguments, progress):
+    return native.solve(**arguments, alternatives=4, progress=progress)
+
+
+def paint(native, design_text, folder, dpi):
+    """Writes design.json (painted, textures beside it) into `folder`; returns the design."""
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, "design.json")
+    with open(path, "w") as f:
+        f.write(design_text)
+    native.paint(path, path, float(dpi))
+    with open(path) as f:
+        return json.load(f)
+
+
+def work_folder(name):
+    """Where a pop-up's design and textures are written before being packed."""
+    base = bpy.path.abspath("//") if bpy.data.filepath else bpy.app.tempdir
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    folder = os.path.join(base, "popup_%s_%s" % (bpy.path.clean_name(name), stamp))
+    n = 1
+    while os.path.exists(folder):
+        folder = os.path.join(base, "popup_%s_%s_%d" % (bpy.path.clean_name(name), stamp, n))
+        n += 1
+    return folder
+
+
+def build(context_scene, native, design, folder, thickness_mm=0.0, name="Pop-up", replace=None):
+    """Builds and bakes a pop-up; older pop-ups are hidden (undo brings them
+    back), or `replace`d in place keeping its collection."""
+    collection = None
+    if replace is not None:
+        collection = replace.users_collection[0]
+        popup_scene.remove_popup(replace)
+    else:
+        for old in popup_scene.scene_roots(context_scene):
+            popup_scene.hide_popup(old)
+    root = popup_scene.build_popup(context_scene, design, folder, native, name=name,
+                                   thickness_mm=thickness_mm, collection=collection)
+    root.popup.alternatives = json.dumps(alternatives_of(design))
+    bake.bake(root, context_scene, native)
+    return root
+
+
+def alternatives_of(design):
+    """The ranked designs of a solve, best first: [{energy, configuration, linkage_tree}]."""
+    best = {"energy": design.get("energy"), "configuration": design.get("solve", {}).get("configuration", ""),
+            "linkage_tree": design["linkage_tree"]}
+    return [best] + list(design.get("alternatives", []))
+
+
+def alternative_design(design, alternative, native):
+    """The design with another of its solve's linkage trees, re-simulated."""
+    chosen = {k: v for k, v in design.items()
+              if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy")}
+    chosen["linkage_tree"] = alternative["linkage_tree"]
+    if alternative.get("energy") is not None:
+        chosen["energy"] = alternative["energy"]
+    return json.loads(native.simulate(json.dumps(chosen)))
+
+
+def write_design_files(root, folder):
+    """design.json and its textures (from the images packed in the .blend)
+    into `folder`, so file-based tools (blueprint) work without the pictures."""
+    design = popup_scene.design_of(root)
+    os.makedirs(folder, exist_ok=True)
+    names = root.get("popup_images", {})
+    for entry in design.get("textures", []):
+        target = os.path.join(folder, entry["path"])
+        image = bpy.data.images.get(names.get(entry["path"], ""))
+        if image is None or image.packed_file is None:
+            raise RuntimeError("the texture '%s' is no longer in this file: Generate again" % entry["path"])
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        with open(target, "wb") as f:
+            f.write(image.packed_file.data)
+    path = os.path.join(folder, "design.json")
+    with open(path, "w") as f:
+        json.dump(design, f)
+    return path
+
+
+def export_blueprint(native, root, pdf_path, svg_path="", paper="a4"):
+    """Writes the blueprint (PDF, and SVG when given); returns the writer's summary."""
+    if not hasattr(native, "blueprint"):
+        raise RuntimeError("this native module has no blueprint writer; rebuild it from a popup-book "
+                           "tree that has one (make build)")
+    if not pdf_path.lower().endswith(".pdf"):
+        raise ValueError("the blueprint path must end in .pdf: '%s'" % pdf_path)
+    folder = os.path.dirname(os.path.abspath(pdf_path))
+    if not os.path.isdir(folder):
+        raise OSError("the folder for the blueprint, '%s', does not exist" % folder)
+    design_path = write_design_files(root, os.path.join(bpy.app.tempdir, "popup_blueprint_%s" % os.getpid()))
+    return native.blueprint(design_path, pdf_path, svg_path, paper)
