@@ -13,19 +13,29 @@ bl_info = {
 }
 
 import bpy
+from bpy.app.handlers import persistent
 
-from . import operators, panel, properties
+from . import bake, operators, panel, properties
 
 _classes = operators.classes + panel.classes
+
+
+@persistent
+def _revive_drivers(*_):
+    bake.revive_drivers()
 
 
 def register():
     properties.register()
     for cls in _classes:
         bpy.utils.register_class(cls)
+    bpy.app.handlers.load_post.append(_revive_drivers)
+    bake.revive_drivers()
 
 
 def unregister():
+    if _revive_drivers in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_revive_drivers)
     for cls in reversed(_classes):
         bpy.utils.unregister_class(cls)
     properties.unregister()

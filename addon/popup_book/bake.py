@@ -8,12 +8,16 @@ So keyframing or scrubbing Pull poses the mechanism, and at every frame the
 pose is exact; Re-bake after Pull's F-curve changes refreshes the samples."""
 import json
 
+import bpy
+
 import numpy as np
 
 from . import scene as popup_scene
 
 PULL_PATH = "popup.pull"
 GRID = 129  # t samples between 0 and 1 besides the frames' own
+LAYER_STEP_MM = 0.02  # between stacked layers, so the flat states do not z-fight
+NEAR_FLAT = 0.02  # how far into the motion the stacking of a flat state is read
 
 
 def pull_fcurve(root, create=False, frame_start=1, frame_end=250):
@@ -61,9 +65,23 @@ def hinge_angles(root, design, ts, native):
     return angles
 
 
-def _drive(obj, root, ts, angles):
-    obj.driver_remove("rotation_euler", 0)
-    fc = obj.driver_add("rotation_euler", 0)
+def layer_offsets(design, native):
+    """{patch id: (offset at t = 0, offset at t = 1)} along the patch's local
+    normal (metres): in each flat state a patch lies above the ones under it
+    there (the stacking changes between the states, and flipped patches
+    face down at the end)."""
+    start = popup_scene.layer_ranks(design, native, NEAR_FLAT)
+    end = popup_scene.layer_ranks(design, native, 1.0 - NEAR_FLAT)
+    final = np.asarray(native.poses_at(json.dumps(design), [1.0])[0]).reshape(-1, 4, 4)
+    step = LAYER_STEP_MM * popup_scene.MM
+    return {p["id"]: (start[p["id"]] * step, end[p["id"]] * step * np.sign(final[k][2, 2]))
+            for k, p in enumerate(design["patches"])}
+
+
+def _drive(obj, root, path, index, ts, values):
+    """Drives obj.path[index] from Pull through an F-curve of (t, value) keys."""
+    obj.driver_remove(path, index)
+    fc = obj.driver_add(path, index)
     driver = fc.driver
     driver.type = "AVERAGE"
     var = driver.variables.new()
@@ -76,7 +94,7 @@ def _drive(obj, root, ts, angles):
         fc.modifiers.remove(fc.modifiers[0])
     points = fc.keyframe_points
     points.add(len(ts))
-    points.foreach_set("co", np.column_stack([ts, angles]).astype(np.float32).ravel().tolist())
+    points.foreach_set("co", np.column_stack([ts, values]).astype(np.float32).ravel().tolist())
     points.foreach_set("interpolation", [1] * len(ts))  # LINEAR
     fc.extrapolation = "CONSTANT"
     fc.update()
@@ -91,11 +109,23 @@ def bake(root, scene, native):
     keep = np.concatenate([[True], np.diff(ts.astype(np.float32)) > 0])
     ts = ts[keep]
     angles = hinge_angles(root, design, ts, native)
+    offsets = layer_offsets(design, native)
     for pid, obj in popup_scene.patch_objects(root).items():
         if pid in angles:
-            _drive(obj, root, ts, angles[pid])
+            _drive(obj, root, "rotation_euler", 0, ts, angles[pid])
+        _drive(obj, root, 'modifiers["Layer offset"].strength', -1, [0.0, 1.0], offsets[pid])
     scene.frame_set(scene.frame_current)
     return by_frame
+
+
+def revive_drivers():
+    """Drivers that read Pull before the add-on registered it were marked
+    invalid (a file opened first); they are valid now."""
+    for obj in bpy.data.objects:
+        if "popup_patch_id" in obj and obj.animation_data:
+            for fc in obj.animation_data.drivers:
+                fc.driver.is_valid = True
+                fc.mute = False
 
 
 def first_frame_at(by_frame, t):

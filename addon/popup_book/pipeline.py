@@ -83,7 +83,7 @@ def build(context_scene, native, design, folder, thickness_mm=0.0, name="Pop-up"
     else:
         for old in popup_scene.scene_roots(context_scene):
             popup_scene.hide_popup(old)
-    root = popup_scene.build_popup(context_scene, design, folder, native, name=name,
+    root = popup_scene.build_popup(context_scene, design, folder, name=name,
                                    thickness_mm=thickness_mm, collection=collection)
     root.popup.alternatives = json.dumps(alternatives_of(design))
     bake.bake(root, context_scene, native)

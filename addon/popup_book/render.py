@@ -43,7 +43,7 @@ def frame_camera(scene, root, native, name="Pop-up camera"):
     if camera.name not in scene.collection.objects:
         scene.collection.objects.link(camera)
     fov = min(cam_data.angle_x, cam_data.angle_y) if scene.render.resolution_x else cam_data.angle
-    distance = radius / math.sin(fov / 2) * 1.05
+    distance = radius / math.sin(fov / 2) * 0.75  # the sphere round the box is loose
     elevation = math.radians(55)
     direction = Vector((0.0, -math.cos(elevation), math.sin(elevation)))
     camera.location = centre + direction * distance

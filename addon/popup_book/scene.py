@@ -18,8 +18,7 @@ from mathutils import Matrix
 from . import materials
 
 MM = 0.001  # metres per millimetre
-LAYER_STEP_MM = 0.02  # offset between stacked layers, so flat states do not z-fight
-PAGE_DROP_MM = 0.05
+PAGE_DROP_MM = 0.05  # the page lies just under the ground patch
 
 
 def to_metres(matrix_mm):
@@ -94,10 +93,10 @@ def counter_clockwise(polygon):
     return p if area > 0 else p[::-1]
 
 
-def layer_ranks(design, native):
-    """Stacking order just inside the motion (lowest first), from the patch
-    centroids' heights; glued pieces above what they are glued to."""
-    poses = np.asarray(native.poses_at(json.dumps(design), [0.02])[0]).reshape(-1, 4, 4)
+def layer_ranks(design, native, t):
+    """Stacking order of the patches near state t (lowest first), from their
+    centroids' heights there; glued pieces above what they are glued to."""
+    poses = np.asarray(native.poses_at(json.dumps(design), [t])[0]).reshape(-1, 4, 4)
     depth = {}
     by_id = {p["id"]: p for p in design["patches"]}
 
@@ -111,7 +110,7 @@ def layer_ranks(design, native):
     for k, p in enumerate(design["patches"]):
         c = np.mean(np.asarray(p["polygon"], dtype=float), axis=0)
         height = (poses[k] @ np.array([c[0], c[1], 0.0, 1.0]))[2]
-        keys.append((round(height, 3), glue_depth(p["id"]), p["id"]))
+        keys.append((round(height, 4), glue_depth(p["id"]), p["id"]))
     order = sorted(range(len(keys)), key=lambda k: keys[k])
     return {design["patches"][k]["id"]: rank for rank, k in enumerate(order)}
 
@@ -169,12 +168,13 @@ def _lock_to_hinge(obj):
     limit.min_y = limit.max_y = limit.min_z = limit.max_z = 0.0
 
 
-def _add_modifiers(obj, rank, thickness_mm):
+def _add_modifiers(obj, thickness_mm):
+    # Its strength, driven by Pull, stacks the flat states (see bake.py).
     layer = obj.modifiers.new("Layer offset", "DISPLACE")
     layer.direction = "Z"
     layer.space = "LOCAL"
     layer.mid_level = 0.0
-    layer.strength = rank * LAYER_STEP_MM * MM
+    layer.strength = 0.0
     if thickness_mm > 0:
         solid = obj.modifiers.new("Paper thickness", "SOLIDIFY")
         solid.thickness = thickness_mm * MM
@@ -197,7 +197,7 @@ def scene_roots(scene):
     return [o for o in scene.objects if o.popup.is_root]
 
 
-def build_popup(scene, design, design_dir, native, name="Pop-up", thickness_mm=0.0, collection=None):
+def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, collection=None):
     """Creates the pop-up's objects in a new collection; returns the root."""
     if collection is None:
         collection = bpy.data.collections.new(name)
@@ -211,7 +211,6 @@ def build_popup(scene, design, design_dir, native, name="Pop-up", thickness_mm=0
 
     parent, order, closing = spanning_tree(design)
     by_id = {p["id"]: p for p in design["patches"]}
-    ranks = layer_ranks(design, native)
     textures = texture_entries(design)
     images = {}
 
@@ -249,7 +248,7 @@ def build_popup(scene, design, design_dir, native, name="Pop-up", thickness_mm=0
         obj.matrix_parent_inverse = to_metres(offset)
         obj.matrix_basis = Matrix.Identity(4)
         _lock_to_hinge(obj)
-        _add_modifiers(obj, ranks[pid], thickness_mm)
+        _add_modifiers(obj, thickness_mm)
         objects[pid] = obj
 
     for hinge in closing:
