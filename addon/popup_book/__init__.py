@@ -30,7 +30,8 @@ def register():
     for cls in _classes:
         bpy.utils.register_class(cls)
     bpy.app.handlers.load_post.append(_revive_drivers)
-    bake.revive_drivers()
+    if hasattr(bpy.data, "objects"):  # not while Blender starts (load_post comes then)
+        bake.revive_drivers()
 
 
 def unregister():
