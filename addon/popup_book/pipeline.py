@@ -79,7 +79,7 @@ def build(context_scene, native, design, folder, thickness_mm=0.0, name="Pop-up"
     collection = None
     if replace is not None:
         collection = replace.users_collection[0]
-        popup_scene.remove_popup(replace)
+        popup_scene.remove_popup(replace, keep_collection=True)
     else:
         for old in popup_scene.scene_roots(context_scene):
             popup_scene.hide_popup(old)

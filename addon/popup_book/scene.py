@@ -301,7 +301,7 @@ def _page_over_paper(material):
     links.new(mix.outputs["Color"], nodes["Backfacing mix"].inputs["Color1"])
 
 
-def remove_popup(root):
+def remove_popup(root, keep_collection=False):
     """Deletes a pop-up's objects, their meshes and materials, and its collection if emptied."""
     objects = [root] + list(root.children_recursive)
     collections = {c for o in objects for c in o.users_collection}
@@ -314,7 +314,7 @@ def remove_popup(root):
             for m in mats:
                 if m is not None and m.users == 0:
                     bpy.data.materials.remove(m)
-    for c in collections:
+    for c in () if keep_collection else collections:
         if c.name in bpy.data.collections and not c.objects and not c.children:
             bpy.data.collections.remove(c)
 

@@ -171,3 +171,282 @@ def test_rebake_follows_an_edited_pull_curve(popup, native, fresh_scene):
     by_frame = bake.pull_by_frame(popup, fresh_scene)
     assert by_frame[-1][1] == 1.0 and by_frame[10][1] == pytest.approx(0.63)
     assert max_pose_error(popup, native, fresh_scene, by_frame) < 0.01
+
+
+def _solid(image, rgba):
+    w, h = image.size
+    image.pixels.foreach_set(np.tile(np.asarray(rgba, dtype=np.float32), w * h))
+    image.update()
+
+
+def _render_pixels(scene, path):
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(str(path))
+    pixels = np.empty(image.size[0] * image.size[1] * 4, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    return pixels.reshape(-1, 4)
+
+
+def test_both_faces_are_textured(popup, native, fresh_scene, tmp_path):
+    """A patch folded over (its back up at t = 1), rendered in Cycles from
+    above, shows its back texture; from below, its front."""
+    design = json.loads(popup.popup.design)
+    final = np.asarray(native.poses_at(popup.popup.design, [1.0])[0]).reshape(-1, 4, 4)
+    flipped = [p["id"] for k, p in enumerate(design["patches"]) if final[k][2, 2] < -0.99 and p["role"] == "mechanism"]
+    assert flipped
+    patch = patch_objects(popup)[flipped[0]]
+    material = patch.material_slots[0].material
+    images = {n.image.name: n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeTexImage"}
+    uv_of_image = {name: node.inputs["Vector"].links[0].from_node.uv_map for name, node in images.items()}
+    front = next(bpy.data.images[n] for n, uv in uv_of_image.items() if uv == "front")
+    back = next(bpy.data.images[n] for n, uv in uv_of_image.items() if uv == "back")
+    assert front.packed_file is not None and back.packed_file is not None
+    _solid(front, (0.0, 0.8, 0.0, 1.0))   # green front
+    _solid(back, (0.8, 0.0, 0.8, 1.0))    # magenta back
+    for obj in fresh_scene.objects:
+        obj.hide_render = obj is not patch
+    popup.animation_data.action = None
+    popup.popup.pull = 1.0
+    bpy.context.view_layer.update()
+    centre = np.mean(world_vertices_blender(patch), axis=0) / 1000.0
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    camera.data.type = "ORTHO"
+    camera.data.ortho_scale = 0.03  # well inside the patch
+    fresh_scene.collection.objects.link(camera)
+    fresh_scene.camera = camera
+    fresh_scene.world = bpy.data.worlds.new("white")
+    fresh_scene.world.color = (1, 1, 1)
+    from popup_book import render
+    render.configure(fresh_scene, "CYCLES", (32, 32), 4)
+    seen = {}
+    for side, z, rotation in (("above", 0.2, (0, 0, 0)), ("below", -0.2, (np.pi, 0, 0))):
+        camera.location = (centre[0], centre[1], z)
+        camera.rotation_euler = rotation
+        pixels = _render_pixels(fresh_scene, tmp_path / ("%s.png" % side))
+        seen[side] = pixels[:, :3].mean(axis=0)
+    r, g, b = seen["above"]
+    assert r > 2 * g and b > 2 * g, seen  # magenta: the back, face up after the fold
+    r, g, b = seen["below"]
+    assert g > 2 * r and g > 2 * b, seen  # green: the front
+
+
+def test_painted_textures_show_in_the_flat_source_state(popup, native, fresh_scene, tmp_path):
+    """The front textures at t = 0 make the source picture (orange disk):
+    a Cycles render from above at its centre is orange, not the role colour."""
+    for obj in fresh_scene.objects:
+        obj.hide_render = "popup_patch_id" not in obj
+    camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    camera.data.type = "ORTHO"
+    camera.data.ortho_scale = 0.04
+    camera.location = (0.0, 0.0, 0.3)
+    fresh_scene.collection.objects.link(camera)
+    fresh_scene.camera = camera
+    fresh_scene.world = bpy.data.worlds.new("white")
+    fresh_scene.world.color = (1, 1, 1)
+    from popup_book import render
+    render.configure(fresh_scene, "CYCLES", (32, 32), 4)
+    fresh_scene.frame_set(1)
+    r, g, b = _render_pixels(fresh_scene, tmp_path / "flat.png")[:, :3].mean(axis=0)
+    assert r > 1.5 * b and r > g  # the disk's orange-red
+
+
+def _ffprobe(path):
+    done = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries",
+                           "stream=codec_name,nb_read_frames,width,height", "-of", "json", str(path)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)["streams"][0]
+
+
+def test_render_preview_writes_an_h264_mp4(popup, fresh_scene, tmp_path):
+    fresh_scene.frame_end = 3
+    assert bpy.ops.popup.bake() == {"FINISHED"}
+    settings = fresh_scene.popup
+    settings.preview_path = str(tmp_path / "preview.mp4")
+    settings.resolution_x, settings.resolution_y, settings.samples = 64, 48, 2
+    assert bpy.ops.popup.render_preview() == {"FINISHED"}
+    stream = _ffprobe(tmp_path / "preview.mp4")
+    assert stream["codec_name"] == "h264"
+    assert (stream["width"], stream["height"]) == (64, 48)
+    assert int(stream["nb_read_frames"]) == 3
+    assert fresh_scene.camera is not None and fresh_scene.render.engine == "CYCLES"
+    assert fresh_scene.cycles.device == "CPU" and not fresh_scene.cycles.use_denoising
+
+
+@pytest.mark.parametrize("engine", ["BLENDER_EEVEE", "BLENDER_WORKBENCH"])
+def test_render_preview_other_engines(popup, fresh_scene, tmp_path, engine):
+    fresh_scene.frame_end = 2
+    settings = fresh_scene.popup
+    settings.engine = engine
+    settings.preview_path = str(tmp_path / "preview.mp4")
+    settings.resolution_x, settings.resolution_y, settings.samples = 32, 32, 1
+    assert bpy.ops.popup.render_preview() == {"FINISHED"}
+    assert int(_ffprobe(tmp_path / "preview.mp4")["nb_read_frames"]) == 2
+
+
+def test_bad_inputs_give_reports(fresh_scene, pictures, tmp_path):
+    set_generate_settings(fresh_scene, tmp_path / "missing.png", pictures[1])
+    assert "source picture" in operator_error(bpy.ops.popup.generate)
+    not_an_image = tmp_path / "notes.png"
+    not_an_image.write_text("not a picture")
+    set_generate_settings(fresh_scene, pictures[0], not_an_image)
+    assert "notes.png" in operator_error(bpy.ops.popup.generate)
+    set_generate_settings(fresh_scene, "", pictures[1])
+    assert "choose a source picture" in operator_error(bpy.ops.popup.generate)
+    assert not [o for o in fresh_scene.objects if o.popup.is_root]  # nothing half-built
+
+
+def test_bad_outputs_and_edits_give_reports(popup, fresh_scene, tmp_path):
+    fresh_scene.popup.preview_path = str(tmp_path / "preview.avi")
+    assert ".mp4" in operator_error(bpy.ops.popup.render_preview)
+    fresh_scene.popup.preview_path = str(tmp_path / "gone" / "preview.mp4")
+    assert "does not exist" in operator_error(bpy.ops.popup.render_preview)
+    assert "there is no number" in operator_error(lambda: bpy.ops.popup.pick_alternative(index=40))
+    # A patch reduced to nothing cannot be re-simulated; the design is kept.
+    before = popup.popup.design
+    patch = next(iter(patch_objects(popup).values()))
+    patch.data.clear_geometry()
+    assert "no face left" in operator_error(bpy.ops.popup.resimulate)
+    assert popup.popup.design == before
+
+
+def test_missing_native_module_says_how_to_build_it(monkeypatch):
+    from popup_book import native
+    monkeypatch.setattr(native, "module", None)
+    monkeypatch.setattr(native, "problem", "the native solver module is missing")
+    with pytest.raises(RuntimeError, match="make build"):
+        native.require()
+    assert not bpy.ops.popup.generate.poll()
+
+
+def test_generate_keeps_the_previous_popup(fresh_scene, pictures):
+    set_generate_settings(fresh_scene, *pictures)
+    assert bpy.ops.popup.generate() == {"FINISHED"}
+    first = next(o for o in fresh_scene.objects if o.popup.is_root)
+    fresh_scene.popup.seed = 4
+    assert bpy.ops.popup.generate() == {"FINISHED"}
+    roots = [o for o in fresh_scene.objects if o.popup.is_root]
+    assert len(roots) == 2 and first in roots
+    assert first.hide_viewport and first.hide_render
+    assert all(o.hide_render for o in first.children_recursive)
+
+
+def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
+    alternatives = json.loads(popup.popup.alternatives)
+    assert len(alternatives) >= 2
+    name = popup.name
+    assert bpy.ops.popup.pick_alternative(index=1) == {"FINISHED"}
+    root = bpy.data.objects[name]
+    design = json.loads(root.popup.design)
+    assert design["linkage_tree"] == alternatives[1]["linkage_tree"]
+    assert root.popup.alternative == 1
+    assert sorted(patch_objects(root)) == sorted(p["id"] for p in design["patches"])
+    assert len([o for o in fresh_scene.objects if o.popup.is_root]) == 1
+    assert max_pose_error(root, native, fresh_scene, [(1, 0.0), (24, 1.0)]) < 0.01
+    # And back to the best.
+    assert bpy.ops.popup.pick_alternative(index=0) == {"FINISHED"}
+    assert json.loads(bpy.data.objects[name].popup.design)["linkage_tree"] == alternatives[0]["linkage_tree"]
+
+
+def test_check_mechanism_reports(popup):
+    bpy.context.view_layer.objects.active = popup
+    assert bpy.ops.popup.check() == {"FINISHED"}
+
+
+def test_save_reopen_and_rebake_without_the_pictures(fresh_scene, pictures, native, tmp_path):
+    source, target = tmp_path / "src.png", tmp_path / "dst.png"
+    shutil.copy(pictures[0], source)
+    shutil.copy(pictures[1], target)
+    set_generate_settings(fresh_scene, source, target)
+    assert bpy.ops.popup.generate() == {"FINISHED"}
+    blend = tmp_path / "saved.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    for folder in tmp_path.glob("popup_*"):
+        shutil.rmtree(folder)
+    source.unlink()
+    target.unlink()
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    scene = bpy.context.scene
+    root = next(o for o in scene.objects if o.popup.is_root)
+    assert all(img.packed_file is not None for img in bpy.data.images if img.source == "FILE")
+    fc = root.animation_data.action.fcurves.find("popup.pull")
+    fc.keyframe_points[-1].co.x = 12  # retimed: fully pulled at frame 12
+    fc.update()
+    bpy.context.view_layer.objects.active = root
+    assert bpy.ops.popup.bake() == {"FINISHED"}
+    from popup_book import bake
+    by_frame = bake.pull_by_frame(root, scene)
+    assert by_frame[11][1] == pytest.approx(1.0)
+    assert max_pose_error(root, native, scene, by_frame) < 0.01
+    # Its blueprint still comes out of the packed textures (once the module has a writer).
+    from popup_book import pipeline
+    design_path = pipeline.write_design_files(root, str(tmp_path / "out"))
+    design = json.loads(pathlib.Path(design_path).read_text())
+    assert all((tmp_path / "out" / t["path"]).is_file() for t in design["textures"])
+
+
+def test_export_blueprint(popup, fresh_scene, tmp_path):
+    fresh_scene.popup.blueprint_path = str(tmp_path / "blueprint.pdf")
+    assert bpy.ops.popup.export_blueprint() == {"FINISHED"}
+    assert (tmp_path / "blueprint.pdf").read_bytes()[:5] == b"%PDF-"
+    assert b"<svg" in (tmp_path / "blueprint.svg").read_bytes()[:2000]
+
+
+def _patch_hinged_to_ground(root, design):
+    by_id = {p["id"]: p for p in design["patches"]}
+    for pid, obj in patch_objects(root).items():
+        parent = obj.parent
+        if parent is not root and "popup_patch_id" in parent and not obj["popup_glued"] \
+                and by_id[parent["popup_patch_id"]]["role"] == "ground" and by_id[pid]["role"] == "mechanism":
+            return obj
+    raise AssertionError("no mechanism patch hinged to the ground")
+
+
+def _give_a_tooth_across_the_hinge(obj, depth_m=0.01):
+    """Splits a side edge of a patch (one end on its hinge to the parent, local
+    y = 0) and moves the new vertex across the hinge line and outwards."""
+    import bmesh
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    centre_x = sum(v.co.x for v in bm.verts) / len(bm.verts)
+    on_hinge = [abs(v.co.y) < 1e-7 for v in bm.verts]
+    side = next(e for e in bm.edges if on_hinge[e.verts[0].index] != on_hinge[e.verts[1].index])
+    foot_x = next(v.co.x for v in side.verts if on_hinge[v.index])
+    new = bmesh.ops.subdivide_edges(bm, edges=[side], cuts=1)["geom_inner"][0]
+    outwards = 1.0 if foot_x > centre_x else -1.0
+    new.co.x, new.co.y = foot_x + outwards * depth_m, -depth_m
+    bm.to_mesh(obj.data)
+    bm.free()
+
+
+def test_resimulate_reports_a_collision_from_a_moved_vertex(popup, native, fresh_scene):
+    """A patch hinged to the page, given a tooth across its hinge line, swings
+    that tooth under the page as it rises: Re-simulate says which patch and
+    from which frame, and re-bakes with the new outline."""
+    from popup_book import bake
+    design = json.loads(popup.popup.design)
+    obj = _patch_hinged_to_ground(popup, design)
+    sides = len(obj.data.vertices)
+    _give_a_tooth_across_the_hinge(obj)
+    messages, by_frame = bake.resimulate(popup, fresh_scene, native)
+    assert messages and any(obj.name in m and "the page" in m and "at frame" in m for m in messages), messages
+    updated = json.loads(popup.popup.design)
+    outline = next(o for o in updated["outlines"] if o["patch"] == obj["popup_patch_id"])
+    assert len(outline["polygon"]) == sides + 1
+    patch = next(p for p in updated["patches"] if p["id"] == obj["popup_patch_id"])
+    assert len(patch["polygon"]) == sides + 1
+    assert max_pose_error(popup, native, fresh_scene, by_frame[::5]) < 0.01
+    # Through the operator: a warning, the pop-up re-baked.
+    assert bpy.ops.popup.resimulate() == {"FINISHED"}
+
+
+def test_resimulate_refuses_a_broken_hinge(popup, fresh_scene):
+    design = json.loads(popup.popup.design)
+    obj = _patch_hinged_to_ground(popup, design)
+    before = popup.popup.design
+    vertex = next(v for v in obj.data.vertices if abs(v.co.y) < 1e-7)
+    vertex.co.y += 0.005  # a hinge end moved 5 mm off its hinge
+    message = operator_error(bpy.ops.popup.resimulate)
+    assert "hinge" in message
+    assert popup.popup.design == before
