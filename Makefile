@@ -5,8 +5,10 @@ BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 PYTHON_FILE := $(BUILD)/blender-python.txt
 DEMO_OUT ?= $(BUILD)/demo
+BLENDER ?= blender
 
-.PHONY: all deps build test test-native test-python demo bench examples clean
+.PHONY: all deps build test test-native test-python test-blender demo samples bench examples install-addon \
+	addon-zip clean
 
 all: build
 
@@ -25,7 +27,7 @@ build: deps $(PYTHON_FILE)
 	@cmake --build $(BUILD) -j $(JOBS) -- --no-print-directory
 
 test: build
-	@$(MAKE) --no-print-directory test-native test-python
+	@$(MAKE) --no-print-directory test-native test-python test-blender
 
 test-native:
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -33,15 +35,28 @@ test-native:
 test-python:
 	@$$(cat $(PYTHON_FILE)) -m pytest -q tests/python
 
-# The demo designs a pop-up from a sample picture pair, paints it and checks
-# it, and simulates and checks every hand-built example design. (The add-on
-# makes it the full job: Blender scene, preview video, blueprint.)
+# The add-on's tests, run by pytest inside Blender (tests/blender/run.py).
+test-blender:
+	@$(BLENDER) -b --factory-startup --python-exit-code 1 -P tests/blender/run.py
+
+# The add-on with its native module: into the user's Blender (enabled), or
+# as a zip to install from Blender's preferences.
+install-addon: build
+	@scripts/install-addon.sh $(BLENDER)
+
+addon-zip: build
+	@$$(cat $(PYTHON_FILE)) scripts/addon_zip.py $(BUILD)/popup_book.zip
+
+# The demo runs the whole job headless on a sample pair (car to robot): the
+# Blender scene, the design with its motion and textures, the preview video
+# and the blueprint; then it simulates and checks every hand-built example.
 DEMO_SOURCE ?= blend_samples/pictures/car.png
 DEMO_TARGET ?= blend_samples/pictures/robot.png
+DEMO_RENDER ?= --frames 36 --resolution 320x240 --samples 8
 demo: build
 	@mkdir -p $(DEMO_OUT)/examples
-	@$(BUILD)/popup-book solve $(DEMO_SOURCE) $(DEMO_TARGET) -o $(DEMO_OUT)/design.json --ground-collision
-	@$(BUILD)/popup-book paint $(DEMO_OUT)/design.json -o $(DEMO_OUT)/design.json --dpi 150
+	@BLENDER=$(BLENDER) scripts/popup-headless.sh $(DEMO_SOURCE) $(DEMO_TARGET) --out $(DEMO_OUT) --ground-collision \
+	  $(DEMO_RENDER)
 	@$(BUILD)/popup-book check $(DEMO_OUT)/design.json > $(DEMO_OUT)/design.check.txt \
 	  || { cat $(DEMO_OUT)/design.check.txt; exit 1; }
 	@set -e; for design in blend_samples/designs/*.json; do \
@@ -50,8 +65,13 @@ demo: build
 	  $(BUILD)/popup-book check $(DEMO_OUT)/examples/$$name.json > $(DEMO_OUT)/examples/$$name.check.txt \
 	    || { cat $(DEMO_OUT)/examples/$$name.check.txt; exit 1; }; \
 	done
-	@echo "demo: the designed pop-up is $(DEMO_OUT)/design.json (textures in $(DEMO_OUT)/design_textures/,"
-	@echo "      check report $(DEMO_OUT)/design.check.txt); the examples, simulated and checked, are in $(DEMO_OUT)/examples/"
+	@echo "demo: in $(DEMO_OUT)/: popup.blend (open it in Blender), design.json (textures in design_textures/),"
+	@echo "      preview.mp4, blueprint.pdf, blueprint.svg, design.check.txt; the examples, simulated and"
+	@echo "      checked, are in $(DEMO_OUT)/examples/"
+
+# Regenerates blend_samples/<pair>/: inputs, .blend, preview video, blueprint.
+samples: build
+	@BLENDER=$(BLENDER) $$(cat $(PYTHON_FILE)) scripts/make_samples.py
 
 # Solver speed and energy on the benchmark cases (the paper preset capped).
 PAPER_LIMIT ?= 60

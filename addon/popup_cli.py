@@ -11,6 +11,7 @@ Writes DIR/popup.blend, DIR/design.json (with its motion and textures),
 DIR/preview.mp4, DIR/blueprint.pdf and DIR/blueprint.svg; exits 1 with a
 message on failure (2 on bad arguments)."""
 import argparse
+import json
 import os
 import sys
 
@@ -63,6 +64,19 @@ def arguments(argv):
     return parser.parse_args(argv)
 
 
+def save_relative(blend, root):
+    """Saves with every path in it relative to the .blend, so the folder can move."""
+    bpy.ops.wm.save_as_mainfile(filepath=blend)
+    settings = bpy.context.scene.popup
+    settings.source, settings.target = bpy.path.relpath(settings.source), bpy.path.relpath(settings.target)
+    design = json.loads(root.popup.design)
+    for pattern in design.get("patterns", {}).values():
+        pattern["path"] = bpy.path.relpath(pattern["path"])
+    root.popup.design = json.dumps(design)
+    bpy.ops.file.make_paths_relative()
+    bpy.ops.wm.save_as_mainfile(filepath=blend)
+
+
 def main(argv):
     args = arguments(argv)
     import popup_book
@@ -93,13 +107,13 @@ def main(argv):
     print("popup: %d patches, energy %.4f, %s" % (len(design["patches"]), energy.get("E", float("nan")),
                                                  "collision-free" if energy.get("collision_free") else "COLLIDES"))
     blend = os.path.join(out, "popup.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=blend)
+    save_relative(blend, root)
     print("popup: wrote %s" % blend, flush=True)
     print("popup: rendering %d frames with %s at %dx%d" % (args.frames, args.engine, *map(int, args.resolution)),
           flush=True)
     video = render.render_preview(scene, root, nat, os.path.join(out, "preview.mp4"), ENGINES[args.engine],
                                   tuple(int(v) for v in args.resolution), args.samples)
-    bpy.ops.wm.save_as_mainfile(filepath=blend)  # with the camera and lights
+    save_relative(blend, root)  # with the camera and lights
     print("popup: wrote %s" % video, flush=True)
     summary = pipeline.export_blueprint(nat, root, os.path.join(out, "blueprint.pdf"),
                                         os.path.join(out, "blueprint.svg"))

@@ -203,7 +203,7 @@ class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
         current = popup_scene.design_of(root)
         design = pipeline.alternative_design(current, alternatives[self.index], native.module)
         folder = pipeline.work_folder(root.name)
-        painted = all(os.path.isfile(current.get("patterns", {}).get(k, {}).get("path", ""))
+        painted = all(os.path.isfile(pipeline.picture_path(current.get("patterns", {}).get(k, {}).get("path", "")))
                       for k in ("source", "target"))
         if painted:
             design = pipeline.paint(native.module, json.dumps(design), folder, context.scene.popup.dpi)

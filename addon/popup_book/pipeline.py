@@ -50,15 +50,30 @@ def solve(native, arguments, progress):
     return native.solve(**arguments, alternatives=4, progress=progress)
 
 
+def picture_path(path):
+    """A picture path of a design: Blender-relative ('//...') ones resolved."""
+    return bpy.path.abspath(path) if path.startswith("//") else path
+
+
 def paint(native, design_text, folder, dpi):
-    """Writes design.json (painted, textures beside it) into `folder`; returns the design."""
+    """Writes design.json (painted, textures beside it) into `folder`; returns
+    the design. The file names its pictures relative to itself; the design
+    returned, absolutely."""
     os.makedirs(folder, exist_ok=True)
+    design = json.loads(design_text)
+    pictures = {}
+    for key, pattern in design.get("patterns", {}).items():
+        pictures[key] = os.path.abspath(picture_path(pattern["path"]))
+        pattern["path"] = os.path.relpath(pictures[key], folder)
     path = os.path.join(folder, "design.json")
     with open(path, "w") as f:
-        f.write(design_text)
+        json.dump(design, f)
     native.paint(path, path, float(dpi))
     with open(path) as f:
-        return json.load(f)
+        design = json.load(f)
+    for key, pattern in design.get("patterns", {}).items():
+        pattern["path"] = pictures[key]
+    return design
 
 
 def work_folder(name):
