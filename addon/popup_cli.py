@@ -73,7 +73,11 @@ def save_relative(blend, root):
     for pattern in design.get("patterns", {}).values():
         pattern["path"] = bpy.path.relpath(pattern["path"])
     root.popup.design = json.dumps(design)
-    bpy.ops.file.make_paths_relative()
+    for image in bpy.data.images:
+        if image.filepath and not image.filepath.startswith("//"):
+            image.filepath = bpy.path.relpath(image.filepath)
+    scene = bpy.context.scene
+    scene.render.filepath = bpy.path.relpath(scene.render.filepath)
     bpy.ops.wm.save_as_mainfile(filepath=blend)
 
 
@@ -83,6 +87,7 @@ def main(argv):
     from popup_book import native, pipeline, render
 
     popup_book.register()
+    bpy.context.preferences.filepaths.save_version = 0  # no popup.blend1 beside it
     nat = native.require()
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)

@@ -39,9 +39,8 @@ class POPUP_PT_generate(bpy.types.Panel):
         row.prop(settings, "seed")
         row.prop(settings, "threads")
         col.prop(settings, "time_limit")
-        row = col.row(align=True)
-        row.prop(settings, "thickness", text="Thickness mm")
-        row.prop(settings, "dpi", text="dpi")
+        col.prop(settings, "thickness")
+        col.prop(settings, "dpi")
         progress = context.window_manager.popup_progress
         if progress.running:
             box = layout.box()
@@ -76,8 +75,7 @@ class POPUP_PT_popup(bpy.types.Panel):
             col = layout.column(align=True)
             for k, alternative in enumerate(alternatives):
                 energy = (alternative.get("energy") or {}).get("E")
-                text = "%d. E %s  %s" % (k + 1, "?" if energy is None else "%.4f" % energy,
-                                         alternative.get("configuration", ""))
+                text = "%d.  energy %s" % (k + 1, "?" if energy is None else "%.4f" % energy)
                 op = col.operator("popup.pick_alternative", text=text, depress=k == root.popup.alternative)
                 op.index = k
         col = layout.column(align=True)

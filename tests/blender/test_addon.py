@@ -450,3 +450,21 @@ def test_resimulate_refuses_a_broken_hinge(popup, fresh_scene):
     message = operator_error(bpy.ops.popup.resimulate)
     assert "hinge" in message
     assert popup.popup.design == before
+
+
+def test_paper_thickness_and_layer_offsets(fresh_scene, pictures, native):
+    set_generate_settings(fresh_scene, *pictures, thickness=0.3)
+    assert bpy.ops.popup.generate() == {"FINISHED"}
+    root = next(o for o in fresh_scene.objects if o.popup.is_root)
+    patches = list(patch_objects(root).values())
+    for obj in patches:
+        solid = obj.modifiers["Paper thickness"]
+        assert solid.type == "SOLIDIFY" and solid.thickness == pytest.approx(0.0003)
+        assert solid.material_offset == 1 and len(obj.material_slots) == 2  # the shell shows the back
+    # In each flat state the patches stand apart (no two at one height), by
+    # offsets far below the paper's size (under a millimetre).
+    for frame in (fresh_scene.frame_start, fresh_scene.frame_end):
+        fresh_scene.frame_set(frame)
+        heights = sorted(o.modifiers["Layer offset"].strength for o in patches)
+        assert len(set(np.round(np.abs(heights), 9))) == len(patches)
+        assert max(np.abs(heights)) < 0.001
