@@ -57,7 +57,7 @@ def hinge_angles(root, design, ts, native):
         parent_id = obj.parent.get("popup_patch_id") if obj.parent is not None else None
         if parent_id is None or obj["popup_glued"]:
             continue
-        frame, parent_frame = popup_scene.flat_frame(obj), popup_scene.flat_frame(obj.parent)
+        frame = popup_scene.flat_frame(obj)
         own, up = poses[:, index[pid]], poses[:, index[parent_id]]
         # The patch relative to its parent, in its own hinge frame: a turn about X.
         relative = np.linalg.inv(frame) @ np.linalg.inv(up) @ own @ frame
@@ -156,6 +156,30 @@ def edited_outlines(root):
     return [outlines[k] for k in sorted(outlines)]
 
 
+def collision_messages(root, report, by_frame):
+    """The check report's collisions, by patch name and Pull frame."""
+    names = {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
+    messages = []
+    for c in report["collisions"]:
+        i, j = c["patches"]
+        frame = first_frame_at(by_frame, c["first_t"])
+        other = "the page" if j is None else "'%s'" % names.get(j, j)
+        when = "at frame %d" % frame if frame is not None else "beyond this Pull's range"
+        messages.append("'%s' collides with %s %s (t = %.3f to %.3f)"
+                        % (names.get(i, i), other, when, c["first_t"], c["last_t"]))
+    return messages
+
+
+def check(root, scene, native):
+    """What is wrong with the pop-up's mechanism, as messages (none: all good)."""
+    report = json.loads(native.check(root.popup.design))
+    problems = collision_messages(root, report, pull_by_frame(root, scene))
+    problems += report["invariants"]["failures"]
+    if report["degrees_of_freedom"] != 1:
+        problems.append("%d degrees of freedom (one expected)" % report["degrees_of_freedom"])
+    return problems
+
+
 def resimulate(root, scene, native):
     """Reads the edited geometry back, rechecks the mechanism with the solver
     and re-bakes. Returns (collisions as messages, [(frame, t)]). A broken
@@ -168,18 +192,9 @@ def resimulate(root, scene, native):
     updated = json.loads(native.simulate(json.dumps(design)))
     report = json.loads(native.check(json.dumps(updated)))
     root.popup.design = json.dumps(updated)
-    names = {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
     _refresh_uvs(root, updated)
     by_frame = bake(root, scene, native)
-    messages = []
-    for c in report["collisions"]:
-        i, j = c["patches"]
-        frame = first_frame_at(by_frame, c["first_t"])
-        other = "the page" if j is None else "'%s'" % names.get(j, j)
-        when = "at frame %d" % frame if frame is not None else "beyond this Pull's range"
-        messages.append("'%s' collides with %s %s (t = %.3f to %.3f)"
-                        % (names.get(i, i), other, when, c["first_t"], c["last_t"]))
-    return messages, by_frame
+    return collision_messages(root, report, by_frame), by_frame
 
 
 def _refresh_uvs(root, design):

@@ -256,16 +256,7 @@ class POPUP_OT_check(_OnPopup, bpy.types.Operator):
 
     @reported
     def execute(self, context):
-        root = require_root(context)
-        report = json.loads(native.module.check(root.popup.design))
-        by_frame = bake.pull_by_frame(root, context.scene)
-        names = {pid: o.name for pid, o in popup_scene.patch_objects(root).items()}
-        problems = ["%s and %s collide from frame %s" % (
-            names.get(c["patches"][0]), "the page" if c["patches"][1] is None else names.get(c["patches"][1]),
-            bake.first_frame_at(by_frame, c["first_t"])) for c in report["collisions"]]
-        problems += report["invariants"]["failures"]
-        if report["degrees_of_freedom"] != 1:
-            problems.append("%d degrees of freedom (one expected)" % report["degrees_of_freedom"])
+        problems = bake.check(require_root(context), context.scene, native.module)
         if problems:
             self.report({"WARNING"}, "check: " + "; ".join(problems))
         else:
@@ -297,7 +288,8 @@ class POPUP_OT_export_blueprint(_OnPopup, bpy.types.Operator):
     def execute(self, context):
         pdf = bpy.path.abspath(context.scene.popup.blueprint_path)
         svg = os.path.splitext(pdf)[0] + ".svg"
-        summary = pipeline.export_blueprint(native.module, require_root(context), pdf, svg)
+        summary = pipeline.export_blueprint(native.module, require_root(context), pdf, svg,
+                                            context.scene.popup.paper)
         self.report({"INFO"}, "wrote the blueprint %s and %s (%s pages, %s pieces)" % (
             pdf, svg, summary.get("pages"), summary.get("pieces")))
         return {"FINISHED"}

@@ -106,6 +106,7 @@ class POPUP_PT_output(bpy.types.Panel):
         col.operator("popup.render_preview", icon="RENDER_ANIMATION")
         col.separator()
         col.prop(settings, "blueprint_path")
+        col.prop(settings, "paper")
         col.operator("popup.export_blueprint", icon="FILE_BLANK")
 
 

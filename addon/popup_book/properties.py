@@ -32,6 +32,7 @@ class POPUP_PG_settings(bpy.types.PropertyGroup):
     samples: IntProperty(name="Samples", default=16, min=1, max=4096)
     preview_path: StringProperty(name="Preview", subtype="FILE_PATH", default="//popup_preview.mp4")
     blueprint_path: StringProperty(name="Blueprint", subtype="FILE_PATH", default="//popup_blueprint.pdf")
+    paper: EnumProperty(name="Paper", items=[("a4", "A4", ""), ("letter", "Letter", "")])
 
 
 class POPUP_PG_root(bpy.types.PropertyGroup):

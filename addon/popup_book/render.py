@@ -110,15 +110,23 @@ def render_preview(scene, root, native, path, engine="CYCLES", resolution=(640, 
     total = scene.frame_end - scene.frame_start + 1
     done = []
 
+    wm = None if bpy.app.background else bpy.context.window_manager
+
     def after_frame(rendered_scene, *_):
         done.append(rendered_scene.frame_current)
         log("popup: rendered frame %d (%d/%d)" % (rendered_scene.frame_current, len(done), total))
+        if wm is not None:
+            wm.progress_update(len(done))
 
     bpy.app.handlers.render_post.append(after_frame)
+    if wm is not None:
+        wm.progress_begin(0, total)
     try:
         bpy.ops.render.render(animation=True, scene=scene.name)
     finally:
         bpy.app.handlers.render_post.remove(after_frame)
+        if wm is not None:
+            wm.progress_end()
     if not os.path.isfile(path):
         raise RuntimeError("rendering finished but '%s' was not written (is FFmpeg support built in?)" % path)
     return path

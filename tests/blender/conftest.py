@@ -2,7 +2,6 @@
 enabled, a fresh empty scene around each test, a solved design shared by
 the tests that only need a pop-up to build."""
 import json
-import os
 import pathlib
 import shutil
 

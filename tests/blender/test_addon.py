@@ -2,7 +2,6 @@
 bake, the materials, re-bake and re-simulate, the preview, bad inputs,
 saving and reopening."""
 import json
-import os
 import pathlib
 import shutil
 import subprocess
@@ -12,7 +11,7 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import (PICTURES, max_pose_error, operator_error, patch_objects, set_generate_settings,
+from conftest import (max_pose_error, operator_error, patch_objects, set_generate_settings,
                       world_vertices_blender)
 
 
@@ -349,9 +348,15 @@ def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
     assert json.loads(bpy.data.objects[name].popup.design)["linkage_tree"] == alternatives[0]["linkage_tree"]
 
 
-def test_check_mechanism_reports(popup):
+def test_check_mechanism(popup, native, fresh_scene):
+    from popup_book import bake
     bpy.context.view_layer.objects.active = popup
     assert bpy.ops.popup.check() == {"FINISHED"}
+    assert bake.check(popup, fresh_scene, native) == []
+    _give_a_tooth_across_the_hinge(_patch_hinged_to_ground(popup, json.loads(popup.popup.design)))
+    bake.resimulate(popup, fresh_scene, native)
+    problems = bake.check(popup, fresh_scene, native)
+    assert problems and all("collides" in p for p in problems)
 
 
 def test_save_reopen_and_rebake_without_the_pictures(fresh_scene, pictures, native, tmp_path):
