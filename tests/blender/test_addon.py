@@ -473,3 +473,24 @@ def test_paper_thickness_and_layer_offsets(fresh_scene, pictures, native):
         heights = sorted(o.modifiers["Layer offset"].strength for o in patches)
         assert len(set(np.round(np.abs(heights), 9))) == len(patches)
         assert max(np.abs(heights)) < 0.001
+
+
+def test_worker_thread_cancel_keeps_the_best_so_far(pictures):
+    """The solve Generate runs on a worker thread (outside `blender -b`):
+    progress comes through, and cancelling returns the best design so far."""
+    import time
+    from popup_book import operators
+    arguments = dict(source=str(pictures[0]), target=str(pictures[1]), preset="paper", seed=1, max_mechanisms=5,
+                     max_extended=12, ground_collision=False, page_width=210.0, page_height=210.0, threads=1,
+                     time_limit=0.0)  # the paper's search runs for hours: only a cancel ends it here
+    job = operators.SolveJob(arguments)
+    job.start()
+    while job.is_alive() and not (job.progress.best_energy is not None and job.progress.best_energy < 1.0):
+        time.sleep(0.05)
+    job.progress.cancelled = True
+    job.join()
+    assert job.error is None, job.error
+    design = json.loads(job.result)
+    assert design["solve"]["cancelled"] is True
+    assert design["patches"] and 0 < design["energy"]["E"] < 1
+    assert 0 < job.progress.fraction < 1
