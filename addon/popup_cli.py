@@ -66,7 +66,7 @@ def arguments(argv):
 
 def save_relative(blend, root):
     """Saves with every path in it relative to the .blend, so the folder can move."""
-    bpy.ops.wm.save_as_mainfile(filepath=blend)
+    bpy.ops.wm.save_as_mainfile(filepath=blend, compress=True)
     settings = bpy.context.scene.popup
     settings.source, settings.target = bpy.path.relpath(settings.source), bpy.path.relpath(settings.target)
     design = json.loads(root.popup.design)
@@ -78,7 +78,7 @@ def save_relative(blend, root):
             image.filepath = bpy.path.relpath(image.filepath)
     scene = bpy.context.scene
     scene.render.filepath = bpy.path.relpath(scene.render.filepath)
-    bpy.ops.wm.save_as_mainfile(filepath=blend)
+    bpy.ops.wm.save_as_mainfile(filepath=blend, compress=True)
 
 
 def main(argv):

@@ -13,7 +13,7 @@ PICTURES = ROOT / "blend_samples" / "pictures"
 PAIRS = [("disk", "triangle"), ("square", "disk"), ("square", "triangle"),
          ("car", "robot"), ("egg", "chick"), ("caterpillar", "butterfly")]
 OPTIONS = ["--ground-collision", "--seed", "1", "--frames", "36", "--resolution", "320x240", "--samples", "8",
-           "--dpi", "100"]
+           "--dpi", "60"]
 
 
 def main():
