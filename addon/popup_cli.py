@@ -76,6 +76,8 @@ def save_relative(blend, root):
     for image in bpy.data.images:
         if image.filepath and not image.filepath.startswith("//"):
             image.filepath = bpy.path.relpath(image.filepath)
+        for packed in image.packed_files:
+            packed.filepath = image.filepath
     scene = bpy.context.scene
     scene.render.filepath = bpy.path.relpath(scene.render.filepath)
     bpy.ops.wm.save_as_mainfile(filepath=blend, compress=True)

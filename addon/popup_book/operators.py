@@ -111,7 +111,8 @@ class POPUP_OT_generate(bpy.types.Operator):
     def modal(self, context, event):
         job = _running
         if event.type == "ESC" and event.value == "PRESS":
-            job.progress.cancelled = True
+            job.progress.cancelled = True  # the solver returns its best so far
+            return {"RUNNING_MODAL"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         shown = context.window_manager.popup_progress

@@ -212,8 +212,7 @@ def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, coll
     parent, order, closing = spanning_tree(design)
     by_id = {p["id"]: p for p in design["patches"]}
     textures = texture_entries(design)
-    images = {}
-
+    images = {}  # file -> image, each loaded once
     packed = {}  # texture path in the design -> image name, to write them out again
 
     def image(pid, face):
@@ -265,8 +264,8 @@ def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, coll
         along = along @ np.array([[0, 0, 1, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float)
         empty.matrix_parent_inverse = to_metres(np.linalg.inv(frames[owner]) @ along)
 
-    collection.objects.link(_page_object(design, image, name + " page"))
-    page = collection.objects[-1]
+    page = _page_object(design, image, name + " page")
+    collection.objects.link(page)
     page.parent = root
     root["popup_images"] = packed
     return root

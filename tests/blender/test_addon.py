@@ -375,6 +375,8 @@ def test_save_reopen_and_rebake_without_the_pictures(fresh_scene, pictures, nati
     scene = bpy.context.scene
     root = next(o for o in scene.objects if o.popup.is_root)
     assert all(img.packed_file is not None for img in bpy.data.images if img.source == "FILE")
+    scene.frame_set(12)  # the drivers work in the reopened file, before any re-bake
+    assert max_pose_error(root, native, scene, [(12, root.popup.pull)]) < 0.01
     fc = root.animation_data.action.fcurves.find("popup.pull")
     fc.keyframe_points[-1].co.x = 12  # retimed: fully pulled at frame 12
     fc.update()
