@@ -496,3 +496,35 @@ def test_worker_thread_cancel_keeps_the_best_so_far(pictures):
     assert design["solve"]["cancelled"] is True
     assert design["patches"] and 0 < design["energy"]["E"] < 1
     assert 0 < job.progress.fraction < 1
+
+
+def _headless(*args):
+    """Runs addon/popup_cli.py in a Blender of its own."""
+    cli = pathlib.Path(__file__).resolve().parents[2] / "addon" / "popup_cli.py"
+    return subprocess.run([bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
+                           "--python", str(cli), "--", *map(str, args)], capture_output=True, text=True, timeout=600)
+
+
+def test_headless_writes_everything(pictures, tmp_path):
+    done = _headless(*pictures, "--out", tmp_path, "--max-mechanisms", "1", "--max-extended", "0", "--seed", "3",
+                     "--frames", "3", "--resolution", "64x48", "--samples", "1", "--dpi", "40")
+    assert "popup: solving" in done.stdout and "popup: rendered frame 3 (3/3)" in done.stdout
+    for name in ("popup.blend", "design.json", "preview.mp4"):
+        assert (tmp_path / name).is_file(), name
+    design = json.loads((tmp_path / "design.json").read_text())
+    assert design["motion"]["t"] and design["textures"]
+    assert int(_ffprobe(tmp_path / "preview.mp4")["nb_read_frames"]) == 3
+    assert done.returncode == 0, done.stderr  # the blueprint needs the native blueprint writer
+    assert (tmp_path / "blueprint.pdf").is_file() and (tmp_path / "blueprint.svg").is_file()
+
+
+def test_headless_refuses_bad_inputs_with_a_message(pictures, tmp_path):
+    missing = _headless(tmp_path / "missing.png", pictures[1], "--out", tmp_path / "out")
+    assert missing.returncode == 1
+    assert "popup: error:" in missing.stderr and "missing.png" in missing.stderr
+    assert "Traceback" not in missing.stderr + missing.stdout
+    bad = _headless(*pictures, "--out", tmp_path / "out", "--max-mechanisms", "9")
+    assert bad.returncode == 2 and "--max-mechanisms" in bad.stderr
+    bad = _headless(*pictures, "--out", tmp_path / "out", "--resolution", "wide")
+    assert bad.returncode == 2 and "WxH" in bad.stderr
+    assert not (tmp_path / "out" / "popup.blend").exists()
