@@ -6,7 +6,7 @@ spanning tree of the hinge graph rooted at the ground: a patch's origin lies
 on the hinge to its parent and its local X runs along that hinge, so with
 the constant offset from its parent kept in matrix_parent_inverse, its
 matrix_basis is a pure rotation about local X: one channel per hinge. The
-hinges that close the loops are shown as empties."""
+hinges that close the loops, and the slits, are shown as arrow empties."""
 import json
 import os
 from collections import deque
@@ -251,24 +251,32 @@ def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, coll
         objects[pid] = obj
 
     for hinge in closing:
-        a, b = np.asarray(hinge["line"], dtype=float)
-        empty = bpy.data.objects.new("Hinge #%d (closes %d-%d)" % (hinge["id"], *hinge["patches"]), None)
-        empty.empty_display_type = "SINGLE_ARROW"
-        empty.empty_display_size = float(np.linalg.norm(b - a)) * MM
+        empty = _line_empty("Hinge #%d (closes %d-%d)" % (hinge["id"], *hinge["patches"]), hinge["line"],
+                            objects[hinge["patches"][0]], collection)
         empty["popup_hinge_id"] = hinge["id"]
-        collection.objects.link(empty)
-        owner = hinge["patches"][0]
-        empty.parent = objects[owner]
-        # Arrow (local Z) along the hinge, from its first end.
-        along = hinge_frame(a, b - a)
-        along = along @ np.array([[0, 0, 1, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float)
-        empty.matrix_parent_inverse = to_metres(np.linalg.inv(frames[owner]) @ along)
+    for slit in design.get("slits", []):
+        empty = _line_empty("Slit in #%d for #%d" % (slit["patch"], slit["slide_patch"]), slit["line"],
+                            objects[slit["patch"]], collection)
 
     page = _page_object(design, image, name + " page")
     collection.objects.link(page)
     page.parent = root
     root["popup_images"] = packed
     return root
+
+
+def _line_empty(name, line, owner, collection):
+    """An arrow empty along a line of the flat layout (mm), moving with `owner`."""
+    a, b = np.asarray(line, dtype=float)
+    empty = bpy.data.objects.new(name, None)
+    empty.empty_display_type = "SINGLE_ARROW"
+    empty.empty_display_size = float(np.linalg.norm(b - a)) * MM
+    collection.objects.link(empty)
+    empty.parent = owner
+    # The arrow (local Z) along the line, from its first end.
+    along = hinge_frame(a, b - a) @ np.array([[0, 0, 1, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float)
+    empty.matrix_parent_inverse = to_metres(np.linalg.inv(flat_frame(owner)) @ along)
+    return empty
 
 
 def _page_object(design, image, name):

@@ -188,9 +188,10 @@ def _render_pixels(scene, path):
     return pixels.reshape(-1, 4)
 
 
-def test_both_faces_are_textured(popup, native, fresh_scene, tmp_path):
-    """A patch folded over (its back up at t = 1), rendered in Cycles from
-    above, shows its back texture; from below, its front."""
+@pytest.mark.parametrize("engine", ["CYCLES", "BLENDER_EEVEE"])
+def test_both_faces_are_textured(popup, native, fresh_scene, tmp_path, engine):
+    """A patch folded over (its back up at t = 1), rendered from above, shows
+    its back texture; from below, its front."""
     design = json.loads(popup.popup.design)
     final = np.asarray(native.poses_at(popup.popup.design, [1.0])[0]).reshape(-1, 4, 4)
     flipped = [p["id"] for k, p in enumerate(design["patches"]) if final[k][2, 2] < -0.99 and p["role"] == "mechanism"]
@@ -218,7 +219,7 @@ def test_both_faces_are_textured(popup, native, fresh_scene, tmp_path):
     fresh_scene.world = bpy.data.worlds.new("white")
     fresh_scene.world.color = (1, 1, 1)
     from popup_book import render
-    render.configure(fresh_scene, "CYCLES", (32, 32), 4)
+    render.configure(fresh_scene, engine, (32, 32), 4)
     seen = {}
     for side, z, rotation in (("above", 0.2, (0, 0, 0)), ("below", -0.2, (np.pi, 0, 0))):
         camera.location = (centre[0], centre[1], z)
@@ -528,3 +529,36 @@ def test_headless_refuses_bad_inputs_with_a_message(pictures, tmp_path):
     bad = _headless(*pictures, "--out", tmp_path / "out", "--resolution", "wide")
     assert bad.returncode == 2 and "WxH" in bad.stderr
     assert not (tmp_path / "out" / "popup.blend").exists()
+
+
+def test_an_example_design_with_every_kind_of_part(native, fresh_scene, tmp_path):
+    """The paper's Figure 9 design (parallel and V-folds, a slide, extended
+    patches, the tab), unpainted: plain role colours, exact bake, the loop-
+    closing hinges and the slit staying where both their patches put them."""
+    from popup_book import pipeline
+    root_dir = pathlib.Path(__file__).resolve().parents[2]
+    design = json.loads(native.simulate(native.read_design(str(root_dir / "blend_samples/designs/figure9.json"))))
+    root = pipeline.build(fresh_scene, native, design, str(tmp_path), name="Figure 9")
+    objects = patch_objects(root)
+    assert len(objects) == len(design["patches"])
+    roles = {p["role"] for p in design["patches"]}
+    assert {"ground", "mechanism", "extended", "slide", "tab"} <= roles
+    from popup_book import bake
+    by_frame = bake.pull_by_frame(root, fresh_scene)
+    assert max_pose_error(root, native, fresh_scene, by_frame[::3]) < 0.01
+    hinges = {h["id"]: h for h in design["hinges"]}
+    closing = [o for o in root.children_recursive if "popup_hinge_id" in o]
+    slits = [o for o in root.children_recursive if o.name.startswith("Slit")]
+    assert len(slits) == len(design["slits"]) == 1
+    index = {p["id"]: k for k, p in enumerate(design["patches"])}
+    fresh_scene.frame_set(14)
+    poses = np.asarray(native.poses_at(root.popup.design, [root.popup.pull])[0]).reshape(-1, 4, 4)
+    for empty in closing:
+        hinge = hinges[empty["popup_hinge_id"]]
+        start = np.array([*hinge["line"][0], 0.0, 1.0])
+        for pid in hinge["patches"]:  # the same point, carried by either patch
+            assert np.allclose(np.array(empty.matrix_world.translation) * 1000, (poses[index[pid]] @ start)[:3],
+                               atol=0.01)
+    for obj in objects.values():  # unpainted: a plain colour each side, still two-sided
+        nodes = obj.material_slots[0].material.node_tree.nodes
+        assert "Backfacing mix" in nodes and not any(n.bl_idname == "ShaderNodeTexImage" for n in nodes)
