@@ -9,7 +9,6 @@ pose is exact; Re-bake after Pull's F-curve changes refreshes the samples."""
 import json
 
 import bpy
-
 import numpy as np
 
 from . import scene as popup_scene
