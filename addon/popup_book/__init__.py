@@ -1,0 +1,42 @@
+"""popup-book: design transforming pop-ups from two pictures, in Blender.
+
+A legacy add-on (bl_info) on Blender 3.4 and later, and an extension
+(blender_manifest.toml) on 4.2 and later; relative imports only."""
+bl_info = {
+    "name": "Pop-up Book",
+    "author": "popup-book",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "View3D > Sidebar > Pop-up",
+    "description": "Design transforming pop-ups (two pictures in, a paper mechanism out)",
+    "category": "Object",
+}
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import bake, operators, panel, properties
+
+_classes = operators.classes + panel.classes
+
+
+@persistent
+def _revive_drivers(*_):
+    bake.revive_drivers()
+
+
+def register():
+    properties.register()
+    for cls in _classes:
+        bpy.utils.register_class(cls)
+    bpy.app.handlers.load_post.append(_revive_drivers)
+    if hasattr(bpy.data, "objects"):  # not while Blender starts (load_post comes then)
+        bake.revive_drivers()
+
+
+def unregister():
+    if _revive_drivers in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_revive_drivers)
+    for cls in reversed(_classes):
+        bpy.utils.unregister_class(cls)
+    properties.unregister()
