@@ -14,6 +14,9 @@ option(POPUP_BUILD_PYTHON "Build the Python module for Blender" ON)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs shape)
 find_package(nlohmann_json 3 REQUIRED)
+# cairo draws the blueprint's PDF (scripts/install-deps.sh installs libcairo2-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 # Our own code compiles without warnings; third-party headers are SYSTEM.
 set(POPUP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -22,7 +25,7 @@ file(GLOB POPUP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src
 add_library(popup_core STATIC ${POPUP_SOURCES})
 target_include_directories(popup_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
 target_include_directories(popup_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json PRIVATE PkgConfig::CAIRO)
 target_compile_options(popup_core PRIVATE ${POPUP_WARNINGS})
 
 add_executable(popup-book native/cli/main.cpp)

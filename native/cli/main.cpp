@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "popup/blueprint_writer.h"
 #include "popup/collision.h"
 #include "popup/degrees_of_freedom.h"
 #include "popup/design_file.h"
@@ -31,6 +32,7 @@ constexpr const char* kUsage =
     "  check DESIGN.json [--ground-collision on|off]     invariants, degrees of freedom, collisions\n"
     "  solve SOURCE TARGET -o DESIGN.json [options]      design a pop-up from two pictures\n"
     "  paint DESIGN.json -o OUT.json [--dpi N]           paint both faces of every patch\n"
+    "  blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg]  the printable pieces, to cut, fold and glue\n"
     "\n"
     "Run 'popup-book <command> --help' for a command's options.\n";
 
@@ -81,6 +83,17 @@ constexpr const char* kPaintUsage =
     "for a preview), and the page under the pop-up where a picture shows\n"
     "through; writes one PNG per face (and page.png) into OUT_textures/ beside\n"
     "OUT.json and the design, referencing them, to OUT.json.\n";
+
+constexpr const char* kBlueprintUsage =
+    "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N]\n"
+    "\n"
+    "Writes the printable blueprint: every patch at true scale, its front and\n"
+    "reverse side by side to fold and glue back to back, glue tabs on the hinges\n"
+    "labelled with where they go, slits, the pull-tab and part numbers, packed\n"
+    "on A4 (default) or Letter sheets with a scale bar on each; then the\n"
+    "assembly pages. --svg also writes the sheets as SVG with separate cut, fold\n"
+    "and print layers for cutting machines. Painted textures (popup-book paint)\n"
+    "are printed on the faces at up to N dots per inch (default 300).\n";
 
 struct UsageError {
   std::string message;
@@ -358,6 +371,25 @@ int paint_command(int argc, char** argv) {
   return 0;
 }
 
+int blueprint_command(int argc, char** argv) {
+  const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage);
+  if (args.positional.size() != 1) throw UsageError{"blueprint takes one design file"};
+  const std::string out = output_path(args, "blueprint needs -o OUT.pdf");
+  popup::BlueprintOptions options;
+  if (args.flags.count("--paper")) {
+    const std::string paper = args.flags.at("--paper");
+    if (paper != "a4" && paper != "letter") throw UsageError{"--paper takes a4 or letter, not '" + paper + "'"};
+    options.paper = popup::paper_from_string(paper);
+  }
+  if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 30, 1200);
+  const std::string svg = args.flags.count("--svg") ? args.flags.at("--svg") : "";
+  const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
+  std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "
+            << bp.pages.size() << " " << popup::to_string(options.paper) << " sheets and " << bp.assembly_pages.size()
+            << " assembly page" << (bp.assembly_pages.size() == 1 ? "" : "s") << " (" << bp.page_count() << " pages)\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -372,6 +404,7 @@ int main(int argc, char** argv) {
     if (command == "check") return check_command(argc, argv);
     if (command == "solve") return solve_command(argc, argv);
     if (command == "paint") return paint_command(argc, argv);
+    if (command == "blueprint") return blueprint_command(argc, argv);
     throw UsageError{"unknown command '" + command + "'"};
   } catch (const UsageError& e) {
     std::cerr << "popup-book: " << e.message << "\n\n" << kUsage;

@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "popup/blueprint_writer.h"
 #include "popup/collision.h"
 #include "popup/degrees_of_freedom.h"
 #include "popup/design_file.h"
@@ -154,6 +155,28 @@ std::string solve(const std::string& source_path, const std::string& target_path
   return popup::to_json(design).dump();
 }
 
+// Reads the design from its file so that its texture paths resolve.
+py::dict blueprint(const std::string& design_path, const std::string& pdf_path, const std::string& svg_path,
+                   const std::string& paper, int dpi) {
+  popup::BlueprintOptions options;
+  options.paper = popup::paper_from_string(paper);
+  options.dpi = dpi;
+  popup::Blueprint bp;
+  {
+    py::gil_scoped_release release;
+    bp = popup::make_blueprint(design_path, pdf_path, svg_path, options);
+  }
+  py::dict d;
+  d["pages"] = bp.page_count();
+  d["pieces"] = bp.piece_count();
+  d["sheets"] = bp.pages.size();
+  d["assembly_pages"] = bp.assembly_pages.size();
+  d["paper"] = popup::to_string(bp.paper);
+  d["pdf"] = pdf_path;
+  d["svg"] = svg_path;
+  return d;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_popup_native, m) {
@@ -179,5 +202,9 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
         py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("progress") = py::none(),
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
+  m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",
+        py::arg("paper") = "a4", py::arg("dpi") = 300,
+        "Writes the printable blueprint of a design file (PDF, and SVG when svg_path is given); returns "
+        "{pages, pieces, sheets, assembly_pages, paper, pdf, svg}.");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");
 }

@@ -1,0 +1,936 @@
+#include "popup/blueprint.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "popup/error.h"
+#include "popup/motion.h"
+
+namespace popup {
+
+const char* to_string(Paper paper) { return paper == Paper::A4 ? "a4" : "letter"; }
+
+Paper paper_from_string(const std::string& name) {
+  if (name == "a4" || name == "A4") return Paper::A4;
+  if (name == "letter" || name == "Letter") return Paper::Letter;
+  throw Error("unknown paper '" + name + "': choose a4 or letter");
+}
+
+const char* to_string(FoldKind kind) { return kind == FoldKind::Mountain ? "mountain" : "valley"; }
+
+void BlueprintOptions::validate() const {
+  auto check = [](bool ok, const std::string& message) {
+    if (!ok) throw Error("blueprint: " + message);
+  };
+  check(margin_mm >= 0 && margin_mm <= 40, "margin must be 0 to 40 mm");
+  check(footer_mm >= 8 && footer_mm <= 40, "footer must be 8 to 40 mm");
+  check(gap_mm >= 1 && gap_mm <= 20, "the gap between pieces must be 1 to 20 mm");
+  check(tab_depth_mm >= 2 && tab_depth_mm <= 30, "tab depth must be 2 to 30 mm");
+  check(tab_angle_deg >= 30 && tab_angle_deg <= 90, "tab angle must be 30 to 90 degrees");
+  check(slit_clearance_mm >= 0 && slit_clearance_mm <= 10, "slit clearance must be 0 to 10 mm");
+  check(slit_inset_mm >= 1 && slit_inset_mm <= 20, "slit inset must be 1 to 20 mm");
+  check(dpi >= 30 && dpi <= 1200, "dpi must be 30 to 1200, not " + std::to_string(dpi));
+}
+
+int Blueprint::piece_count() const {
+  int n = 0;
+  for (const BlueprintPage& page : pages) n += static_cast<int>(page.pieces.size());
+  return n;
+}
+
+Eigen::AlignedBox2d Blueprint::printable() const {
+  return Eigen::AlignedBox2d(Vec2(margin_mm, margin_mm), Vec2(width_mm - margin_mm, height_mm - margin_mm - footer_mm));
+}
+
+double overlap_area(const Polygon2& a, const Polygon2& b) {
+  double area = 0.0;
+  for (const std::array<int, 3>& t : triangulate(b))
+    area += intersection_area_with_convex(a, Polygon2{b[t[0]], b[t[1]], b[t[2]]});
+  return area;
+}
+
+namespace {
+
+constexpr double kTolerance = 1e-6;
+constexpr double kOverlapMm2 = 0.01;     // pieces touching along an edge share no more than this
+constexpr double kCaptionMm = 3.5;        // caption text height
+constexpr double kCaptionCharMm = 2.1;    // generous width of one caption character
+constexpr size_t kLineChars = 112;        // assembly text wrap width
+
+std::string fmt(double v, int decimals = 1) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(decimals);
+  out << v;
+  return out.str();
+}
+
+Vec2 centroid(const Polygon2& polygon) {
+  Vec2 sum = Vec2::Zero();
+  for (const Vec2& v : polygon) sum += v;
+  return sum / static_cast<double>(polygon.size());
+}
+
+Polygon2 mapped(const Affine2& f, const Polygon2& polygon) {
+  Polygon2 out;
+  for (const Vec2& v : polygon) out.push_back(f(v));
+  return out;
+}
+
+Segment mapped(const Affine2& f, const Segment& s) { return {f(s.a), f(s.b)}; }
+
+// The reflection across the line through a and b.
+Affine2 reflection(const Vec2& a, const Vec2& b) {
+  const Vec2 d = (b - a).normalized();
+  Affine2 r;
+  r.linear = 2.0 * d * d.transpose() - Eigen::Matrix2d::Identity();
+  r.offset = a - r.linear * a;
+  return r;
+}
+
+Affine2 rotation(double angle) {
+  Affine2 r;
+  r.linear << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+  return r;
+}
+
+Affine2 translation(const Vec2& t) {
+  Affine2 r;
+  r.offset = t;
+  return r;
+}
+
+// Flat layout (y up) to sheet (y down), seen from the front: no mirror.
+Affine2 flat_to_sheet() {
+  Affine2 f;
+  f.linear << 1, 0, 0, -1;
+  return f;
+}
+
+bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance) {
+  if (contains(polygon, p)) return true;
+  const size_t n = polygon.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2& a = polygon[i];
+    const Vec2& b = polygon[(i + 1) % n];
+    const Vec2 ab = b - a;
+    const double t = std::clamp(ab.dot(p - a) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+    if ((a + t * ab - p).norm() <= tolerance) return true;
+  }
+  return false;
+}
+
+// The side of the line a->b the polygon lies on: +1 left, -1 right, 0 both.
+int side_of(const Polygon2& polygon, const Vec2& a, const Vec2& b) {
+  const Line2 line{a, (b - a).normalized()};
+  bool left = false, right = false;
+  for (const Vec2& v : polygon) {
+    const double d = line.signed_distance(v);
+    left = left || d > kTolerance;
+    right = right || d < -kTolerance;
+  }
+  return left && right ? 0 : left ? 1 : -1;
+}
+
+// The part of segment s that lies along edge a-b (collinear), as positions on s; empty when none.
+bool collinear_overlap(const Segment& s, const Vec2& a, const Vec2& b, double& t0, double& t1) {
+  const double len = s.length();
+  if (len < kTolerance) return false;
+  const Line2 line{s.a, (s.b - s.a) / len};
+  if (std::abs(line.signed_distance(a)) > kTolerance || std::abs(line.signed_distance(b)) > kTolerance) return false;
+  const double pa = line.position(a), pb = line.position(b);
+  t0 = std::max(0.0, std::min(pa, pb));
+  t1 = std::min(len, std::max(pa, pb));
+  return t1 - t0 > kTolerance;
+}
+
+// Which polygon edge contains the segment, or -1.
+int edge_holding(const Polygon2& polygon, const Segment& s) {
+  const size_t n = polygon.size();
+  for (size_t i = 0; i < n; ++i) {
+    double t0 = 0, t1 = 0;
+    if (collinear_overlap(s, polygon[i], polygon[(i + 1) % n], t0, t1) && t0 < kTolerance &&
+        t1 > s.length() - kTolerance)
+      return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// A trapezoid standing on base a->b towards `normal`: `depth` high, its
+// slanted sides at `angle` to the base, the base shortened by `inset` at both ends.
+Polygon2 trapezoid(const Vec2& a, const Vec2& b, const Vec2& normal, double depth, double angle, double inset) {
+  const Vec2 u = (b - a).normalized();
+  const Vec2 p = a + inset * u, q = b - inset * u;
+  const double run = depth / std::tan(angle);
+  return {p, q, q - run * u + depth * normal, p + run * u + depth * normal};
+}
+
+bool polygon_inside(const Polygon2& inner, const Polygon2& outer) {
+  for (const Vec2& v : inner)
+    if (!inside_or_on(outer, v, 1e-6)) return false;
+  // A non-convex outer may still cut through; compare areas.
+  return overlap_area(inner, outer) > std::abs(signed_area(inner)) - 1e-6;
+}
+
+// The largest tab standing on base a->b towards `normal` that fits inside `host`.
+Polygon2 fit_tab(const Vec2& a, const Vec2& b, const Vec2& normal, const Polygon2& host, double depth,
+                 double angle, double extra_depth = 0.0) {
+  const double length = (b - a).norm();
+  for (double scale : {1.0, 0.75, 0.5, 0.35}) {
+    for (double inset : {0.12, 0.2, 0.3}) {
+      const double d = scale * depth;
+      const double in = std::min(inset * length, std::max(1.0, 0.5 * inset * length));
+      const double top = length - 2 * in - 2 * (d + extra_depth) / std::tan(angle);
+      if (top < 0.15 * length) continue;
+      Polygon2 tab = trapezoid(a, b, normal, d + extra_depth, angle, in);
+      if (polygon_inside(tab, host)) return tab;
+    }
+  }
+  return {};
+}
+
+// Poses that show which way each patch turns as the mechanism opens: the
+// design's sampled motion, or a few states when it has none.
+std::vector<std::vector<Pose>> opening_poses(const Design& design) {
+  if (!design.motion.poses.empty()) return design.motion.poses;
+  std::vector<std::vector<Pose>> poses;
+  for (int i = 1; i < 10; ++i) poses.push_back(patch_poses(design.mechanism, i / 10.0));
+  return poses;
+}
+
+// +1 when `mover` swings to the front (+z) of `base` as the mechanism opens, -1 to its back.
+int opening_side(const std::vector<std::vector<Pose>>& poses, const Mechanism& m, int mover, int base) {
+  double best = 0.0;
+  for (const std::vector<Pose>& sample : poses) {
+    const Pose relative = sample[base].inverse() * sample[mover];
+    const double z = (relative * lift(centroid(m.patches[mover].polygon))).z();
+    if (std::abs(z) > std::abs(best)) best = z;
+  }
+  return best >= 0 ? 1 : -1;
+}
+
+// How one piece is joined to another.
+struct Joint {
+  enum Kind { HingeTab, GlueArea, FlatTab, SlitTab } kind = HingeTab;
+  int hinge = -1;
+  int carrier = -1;      // the patch with the tab (GlueArea: the glued patch)
+  int destination = -1;  // the patch it is glued onto
+  Segment base;          // flat layout: the tab's base on the carrier
+  Polygon2 tab;          // flat layout, the carrier's frame: the tab as printed, base first
+  int tab_half = 1;      // the carrier half it hangs on: +1 front, -1 reverse
+  Polygon2 mark;         // flat layout: where it is glued on the destination
+  int mark_face = 1;
+  Polygon2 carrier_mark;  // GlueArea: the glued face of the carrier
+  int carrier_face = 1;
+  Segment slit;          // SlitTab: on the destination
+  double slit_needed = 0.0;  // SlitTab: the tab's width where it passes
+  std::string label;
+};
+
+struct Layouter {
+  const Design& design;
+  const BlueprintOptions& options;
+  const Mechanism& m;
+  std::vector<std::vector<Pose>> poses;
+  std::vector<Joint> joints;
+  std::vector<int> part_of;  // patch -> part number
+  double angle;
+
+  Layouter(const Design& d, const BlueprintOptions& o)
+      : design(d), options(o), m(d.mechanism), poses(opening_poses(d)), angle(deg2rad(o.tab_angle_deg)) {}
+
+  std::string patch_name(int id) const {
+    const Patch& p = m.patches[id];
+    const std::string t = "T" + std::to_string(p.index);
+    switch (p.role) {
+      case PatchRole::Ground: return "ground";
+      case PatchRole::Tab: return "pull-tab " + t;
+      case PatchRole::Extended: return "EP " + std::to_string(p.node);
+      case PatchRole::Slide: return "SM " + std::to_string(p.node) + " slide";
+      case PatchRole::Mechanism: break;
+    }
+    return std::string(to_string(design.tree.nodes[p.node].type)) + " " + std::to_string(p.node) + " " + t;
+  }
+  std::string piece_name(int id) const { return "piece " + std::to_string(part_of[id]) + " (" + patch_name(id) + ")"; }
+
+  bool hinged(int a, int b) const {
+    for (const Hinge& h : m.hinges)
+      if ((h.patches[0] == a && h.patches[1] == b) || (h.patches[0] == b && h.patches[1] == a)) return true;
+    return false;
+  }
+
+  // A tab on `carrier` along the hinge segment, glued onto `destination`;
+  // empty when the carrier does not end at the hinge or nothing fits.
+  Joint hinge_tab(const Hinge& h, int carrier, int destination) const {
+    Joint j;
+    j.kind = Joint::HingeTab;
+    j.hinge = h.id;
+    j.carrier = carrier;
+    j.destination = destination;
+    j.base = {h.line[0], h.line[1]};
+    const Polygon2& cp = m.patches[carrier].polygon;
+    const Polygon2& dp = m.patches[destination].polygon;
+    if (edge_holding(cp, j.base) < 0) return {};
+    const Line2 line{h.line[0], (h.line[1] - h.line[0]).normalized()};
+    const int carrier_side = side_of(cp, h.line[0], h.line[1]);
+    const int destination_side = side_of(dp, h.line[0], h.line[1]);
+    j.mark_face = opening_side(poses, m, carrier, destination);
+    double best = 0.0;
+    for (int side : {-carrier_side, carrier_side}) {  // unfolded first
+      if (destination_side != 0 && side != destination_side) continue;
+      const Polygon2 tab = fit_tab(h.line[0], h.line[1], side * line.normal(), dp, options.tab_depth_mm, angle);
+      double area = tab.empty() ? 0.0 : std::abs(signed_area(tab));
+      // Rather not where another tab is glued already.
+      for (const Joint& other : joints)
+        if (!tab.empty() && other.destination == destination && other.mark_face == j.mark_face)
+          area -= 2.0 * overlap_area(tab, other.mark);
+      if (!tab.empty() && (j.mark.empty() || area > best + 0.2 * std::abs(best))) {
+        best = area;
+        j.mark = tab;
+      }
+    }
+    if (j.mark.empty()) return {};
+    const bool folded = side_of(j.mark, h.line[0], h.line[1]) == carrier_side;
+    j.tab = folded ? mapped(reflection(h.line[0], h.line[1]), j.mark) : j.mark;
+    // The tab's blank side must meet the glue: folding it over flips it.
+    j.tab_half = folded ? -j.mark_face : j.mark_face;
+    return j;
+  }
+
+  void add_hinge_joints() {
+    for (const Hinge& h : m.hinges) {
+      const int a = h.patches[0], b = h.patches[1];
+      const int ga = m.patches[a].glued_to, gb = m.patches[b].glued_to;
+      if (ga >= 0 && gb >= 0 && hinged(ga, gb)) continue;  // made by the hinge of their hosts
+      // The later piece carries the tab onto the earlier, unless the other way fits far better.
+      const int later = part_of[a] > part_of[b] ? a : b, earlier = later == a ? b : a;
+      Joint preferred = hinge_tab(h, later, earlier), other = hinge_tab(h, earlier, later);
+      auto area = [](const Joint& j) { return j.mark.empty() ? 0.0 : std::abs(signed_area(j.mark)); };
+      Joint& chosen = area(preferred) >= 0.6 * area(other) && area(preferred) > 0 ? preferred : other;
+      if (chosen.mark.empty())
+        throw Error("blueprint: no glue tab fits along hinge " + std::to_string(h.id) + " between " + piece_name(a) +
+                    " and " + piece_name(b) + " (the hinge is too short for a tab)");
+      joints.push_back(chosen);
+    }
+  }
+
+  void add_glue_joints() {
+    for (const Patch& p : m.patches) {
+      if (p.glued_to < 0) continue;
+      const Patch& host = m.patches[p.glued_to];
+      Joint j;
+      j.carrier = p.id;
+      j.destination = host.id;
+      const double overlap = overlap_area(p.polygon, host.polygon);
+      if (overlap >= std::min(1.0, 0.05 * std::abs(signed_area(p.polygon)))) {
+        j.kind = Joint::GlueArea;
+        j.mark = clip_to(p.polygon, host.polygon);
+        j.mark_face = p.glued_side >= 0 ? 1 : -1;
+        j.carrier_mark = j.mark;
+        j.carrier_face = -j.mark_face;
+        joints.push_back(j);
+        continue;
+      }
+      // It only extends its host across a hinge line: a flat tab over the edge they share.
+      if (!shared_edge(p.polygon, host.polygon, j.base))
+        throw Error("blueprint: " + piece_name(p.id) + " is glued to " + piece_name(host.id) +
+                    " but neither overlaps nor touches it");
+      const Line2 line{j.base.a, (j.base.b - j.base.a).normalized()};
+      const Vec2 inwards = side_of(host.polygon, j.base.a, j.base.b) * line.normal();
+      const int g = p.glued_side >= 0 ? 1 : -1;
+      const bool opposite = p.node < 0 || design.tree.nodes[p.node].linkage == LinkageKind::Opposite;
+      if (!opposite) {
+        j.kind = Joint::FlatTab;
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, angle);
+        j.mark = j.tab;
+        j.mark_face = g;
+        j.tab_half = g;
+      } else {
+        // Through a slit near the hinge line, glued on the host's other face beyond it.
+        j.kind = Joint::SlitTab;
+        const double inset = options.slit_inset_mm;
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, angle, inset);
+        if (!j.tab.empty()) {
+          const Line2 slit_line{j.base.a + inset * inwards, line.direction};
+          // What lies beyond the slit is glued: the side of the slit line away from the base.
+          const Vec2 along = line.normal().dot(inwards) > 0 ? line.direction : Vec2(-line.direction);
+          j.mark = clip_to_left_of(j.tab, Line2{slit_line.point, along});
+          // The slit spans the tab where it passes, plus clearance.
+          double lo = 1e300, hi = -1e300;
+          for (size_t k = 0; k < j.tab.size(); ++k) {
+            const Vec2& a = j.tab[k];
+            const Vec2& b = j.tab[(k + 1) % j.tab.size()];
+            const double da = slit_line.signed_distance(a), db = slit_line.signed_distance(b);
+            if ((da >= 0) != (db >= 0)) {
+              const double pos = slit_line.position(a + (b - a) * (da / (da - db)));
+              lo = std::min(lo, pos), hi = std::max(hi, pos);
+            }
+          }
+          j.slit = {slit_line.at(lo - options.slit_clearance_mm), slit_line.at(hi + options.slit_clearance_mm)};
+          j.slit_needed = hi - lo;
+          if (!inside_or_on(host.polygon, j.slit.a, 1e-6) || !inside_or_on(host.polygon, j.slit.b, 1e-6)) j.tab.clear();
+        }
+        j.mark_face = -g;
+        j.tab_half = -g;
+      }
+      if (j.tab.empty())
+        throw Error("blueprint: no glue tab fits where " + piece_name(p.id) + " joins " + piece_name(host.id));
+      joints.push_back(j);
+    }
+  }
+
+  static Polygon2 clip_to(const Polygon2& polygon, const Polygon2& convex) {
+    Polygon2 clipped = polygon;
+    const bool ccw = signed_area(convex) > 0;
+    for (size_t i = 0; i < convex.size() && clipped.size() >= 3; ++i) {
+      Vec2 a = convex[i], b = convex[(i + 1) % convex.size()];
+      if (!ccw) std::swap(a, b);
+      clipped = clip_to_left_of(clipped, Line2{a, (b - a).normalized()});
+    }
+    return remove_duplicate_vertices(clipped, 1e-9);
+  }
+
+  static bool shared_edge(const Polygon2& p, const Polygon2& q, Segment& shared) {
+    double longest = 0.5;
+    for (size_t i = 0; i < p.size(); ++i) {
+      const Segment e{p[i], p[(i + 1) % p.size()]};
+      for (size_t k = 0; k < q.size(); ++k) {
+        double t0 = 0, t1 = 0;
+        if (!collinear_overlap(e, q[k], q[(k + 1) % q.size()], t0, t1) || t1 - t0 <= longest) continue;
+        const Vec2 u = (e.b - e.a).normalized();
+        shared = {e.a + t0 * u, e.a + t1 * u};
+        longest = t1 - t0;
+      }
+    }
+    return longest > 0.5;
+  }
+
+  // --- pieces ---------------------------------------------------------------
+
+  // The edges of a patch that hinges, tabs or flat tabs use.
+  std::vector<Segment> busy_segments(int patch) const {
+    std::vector<Segment> busy;
+    for (const Hinge& h : m.hinges)
+      if (h.patches[0] == patch || h.patches[1] == patch) busy.push_back({h.line[0], h.line[1]});
+    for (const Joint& j : joints)
+      if (j.carrier == patch && j.kind != Joint::GlueArea) busy.push_back(j.base);
+    return busy;
+  }
+
+  Piece build_piece(int patch, int fold_edge, bool separate) const {
+    const Patch& p = m.patches[patch];
+    Piece piece;
+    piece.patch = patch;
+    piece.part = part_of[patch];
+    piece.name = patch_name(patch);
+    const Affine2 front = flat_to_sheet();
+    piece.faces.push_back({1, mapped(front, p.polygon), front, "", Vec2::Zero(), Vec2::Zero()});
+    Affine2 back;
+    const size_t n = p.polygon.size();
+    if (fold_edge >= 0) {
+      const Vec2 a = p.polygon[fold_edge], b = p.polygon[(fold_edge + 1) % n];
+      Affine2 mirror = reflection(a, b);
+      if (separate) {
+        // Not foldable in one piece: the reverse stands apart, to be glued on by eye.
+        const Line2 line{a, (b - a).normalized()};
+        const double inside = line.signed_distance(centroid(p.polygon)) >= 0 ? 1.0 : -1.0;
+        double crossing = 0.0;  // how far the patch reaches over the line
+        for (const Vec2& v : p.polygon) crossing = std::max(crossing, -inside * line.signed_distance(v));
+        mirror = translation((2 * crossing + options.gap_mm) * -inside * line.normal()) * mirror;
+      } else {
+        piece.folds.push_back({{front(a), front(b)}, FoldKind::Mountain});
+      }
+      back = front * mirror;
+      Polygon2 outline = mapped(back, p.polygon);
+      std::reverse(outline.begin(), outline.end());
+      piece.faces.push_back({-1, outline, back, "", Vec2::Zero(), Vec2::Zero()});
+    }
+    auto half = [&](int face) { return face > 0 || fold_edge < 0 ? front : back; };
+    for (const Joint& j : joints) {
+      if (j.carrier == patch && j.kind != Joint::GlueArea) {
+        GlueTab tab;
+        tab.label = j.label;
+        tab.outline = mapped(half(j.tab_half), j.tab);
+        tab.base = {tab.outline[0], tab.outline[1]};  // a trapezoid's first edge stands on the piece
+        tab.hinge = j.hinge;
+        tab.destination_part = part_of[j.destination];
+        piece.tabs.push_back(tab);
+        if (j.kind == Joint::HingeTab)
+          piece.folds.push_back({tab.base, FoldKind::Valley});
+        else
+          piece.flap_edges.push_back(tab.base);
+      }
+      if (j.carrier == patch && j.kind == Joint::GlueArea)
+        piece.marks.push_back(mark(j.label, j.carrier_mark, j.carrier_face, part_of[j.destination], half, fold_edge));
+      if (j.destination == patch) {
+        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, fold_edge));
+        if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, fold_edge);
+      }
+    }
+    for (const Slit& s : m.slits)
+      if (s.patch == patch) add_slide_slit(piece, s, half, fold_edge);
+    return piece;
+  }
+
+  template <typename Half>
+  static GlueMark mark(const std::string& label, const Polygon2& region, int face, int from_part, const Half& half,
+                       int fold_edge) {
+    GlueMark g;
+    g.label = label;
+    g.outline = mapped(half(face), region);
+    g.from_part = from_part;
+    g.underneath = face < 0 && fold_edge < 0;
+    return g;
+  }
+
+  // A cut through both layers: drawn on both halves, which meet when folded.
+  template <typename Half>
+  static void add_slit(Piece& piece, const Segment& flat, int slide_patch, double needed, const Half& half,
+                       int fold_edge) {
+    for (int face : {1, -1}) {
+      if (face < 0 && fold_edge < 0) break;
+      piece.slits.push_back({mapped(half(face), flat), slide_patch, needed});
+    }
+  }
+
+  // The design's slit, lengthened to the slide patch's width plus clearance
+  // where the patch holding it has room.
+  template <typename Half>
+  void add_slide_slit(Piece& piece, const Slit& s, const Half& half, int fold_edge) const {
+    const Patch& slide = m.patches[s.slide_patch];
+    double width = 0.0;
+    for (const Hinge& h : m.hinges)
+      if (h.patches[1] == slide.id || h.patches[0] == slide.id) width = std::max(width, (h.line[1] - h.line[0]).norm());
+    const Vec2 mid = 0.5 * (s.line[0] + s.line[1]);
+    const Vec2 u = (s.line[1] - s.line[0]).normalized();
+    const double wanted = 0.5 * std::max((s.line[1] - s.line[0]).norm(), width + 2 * options.slit_clearance_mm);
+    // How far the slit's line runs inside the (convex) patch either way from its middle.
+    const Polygon2& host = m.patches[s.patch].polygon;
+    const double orientation = signed_area(host) > 0 ? 1.0 : -1.0;
+    double lo = -wanted, hi = wanted;
+    for (size_t k = 0; k < host.size(); ++k) {
+      const Vec2 a = host[k], e = host[(k + 1) % host.size()] - a;
+      const double at = orientation * cross(e, mid - a), rate = orientation * cross(e, u);
+      if (std::abs(rate) < 1e-12) continue;
+      if (rate > 0) lo = std::max(lo, -at / rate);
+      else hi = std::min(hi, -at / rate);
+    }
+    if (hi - lo < std::max(width, (s.line[1] - s.line[0]).norm()) - 1e-6)
+      throw Error("blueprint: the slit for " + piece_name(slide.id) + " (at least " + fmt(width) +
+                  " mm) does not fit on " + piece_name(s.patch));
+    add_slit(piece, {mid + lo * u, mid + hi * u}, slide.id, width, half, fold_edge);
+  }
+
+  // Everything of a piece that is paper: faces and tabs.
+  static std::vector<Polygon2> paper_of(const Piece& piece) {
+    std::vector<Polygon2> parts;
+    for (const PieceFace& f : piece.faces) parts.push_back(f.outline);
+    for (const GlueTab& t : piece.tabs) parts.push_back(t.outline);
+    return parts;
+  }
+
+  static bool self_overlaps(const Piece& piece) {
+    const std::vector<Polygon2> parts = paper_of(piece);
+    for (size_t i = 0; i < parts.size(); ++i)
+      for (size_t k = i + 1; k < parts.size(); ++k)
+        if (overlap_area(parts[i], parts[k]) > kOverlapMm2) return true;
+    return false;
+  }
+
+  // The outline to cut: every edge of the paper less the lines where its
+  // parts meet (folds and flap edges).
+  static void cut_outline(Piece& piece) {
+    std::vector<Segment> inner;
+    for (const FoldLine& f : piece.folds) inner.push_back(f.line);
+    for (const Segment& s : piece.flap_edges) inner.push_back(s);
+    std::vector<Segment> pieces;
+    for (const Polygon2& part : paper_of(piece)) {
+      for (size_t i = 0; i < part.size(); ++i) {
+        const Segment e{part[i], part[(i + 1) % part.size()]};
+        const double len = e.length();
+        std::vector<std::pair<double, double>> covered;
+        for (const Segment& s : inner) {
+          double t0 = 0, t1 = 0;
+          if (collinear_overlap(e, s.a, s.b, t0, t1)) covered.push_back({t0, t1});
+        }
+        std::sort(covered.begin(), covered.end());
+        double at = 0.0;
+        const Vec2 u = (e.b - e.a) / len;
+        for (const auto& [t0, t1] : covered) {
+          if (t0 > at + kTolerance) pieces.push_back({e.a + at * u, e.a + t0 * u});
+          at = std::max(at, t1);
+        }
+        if (at < len - kTolerance) pieces.push_back({e.a + at * u, e.b});
+      }
+    }
+    // Chain the segments into closed loops.
+    std::vector<bool> used(pieces.size(), false);
+    for (size_t start = 0; start < pieces.size(); ++start) {
+      if (used[start]) continue;
+      used[start] = true;
+      Polygon2 loop{pieces[start].a, pieces[start].b};
+      for (bool extended = true; extended;) {
+        extended = false;
+        for (size_t k = 0; k < pieces.size(); ++k) {
+          if (used[k]) continue;
+          const Vec2& end = loop.back();
+          if ((pieces[k].a - end).norm() < 1e-6) {
+            loop.push_back(pieces[k].b);
+          } else if ((pieces[k].b - end).norm() < 1e-6) {
+            loop.push_back(pieces[k].a);
+          } else {
+            continue;
+          }
+          used[k] = true;
+          extended = true;
+        }
+      }
+      if ((loop.front() - loop.back()).norm() < 1e-6) loop.pop_back();
+      piece.cut.push_back(loop);
+    }
+  }
+
+  static std::vector<Vec2> points_of(const Piece& piece) {
+    std::vector<Vec2> points;
+    for (const Polygon2& part : paper_of(piece)) points.insert(points.end(), part.begin(), part.end());
+    return points;
+  }
+
+  static Eigen::AlignedBox2d box_of(const std::vector<Vec2>& points) {
+    Eigen::AlignedBox2d box;
+    for (const Vec2& v : points) box.extend(v);
+    return box;
+  }
+
+  static void transform(Piece& piece, const Affine2& f) {
+    for (PieceFace& face : piece.faces) {
+      face.outline = mapped(f, face.outline);
+      face.from_flat = f * face.from_flat;
+    }
+    for (GlueTab& t : piece.tabs) t.outline = mapped(f, t.outline), t.base = mapped(f, t.base);
+    for (FoldLine& l : piece.folds) l.line = mapped(f, l.line);
+    for (GlueMark& g : piece.marks) g.outline = mapped(f, g.outline);
+    for (SlitCut& s : piece.slits) s.line = mapped(f, s.line);
+    for (Segment& s : piece.flap_edges) s = mapped(f, s);
+    for (Polygon2& c : piece.cut) c = mapped(f, c);
+    piece.caption_at = f(piece.caption_at);
+  }
+
+  double caption_width(const Piece& piece) const {
+    return kCaptionCharMm * static_cast<double>(caption(piece).size());
+  }
+
+  static std::string caption(const Piece& piece) { return std::to_string(piece.part) + "  " + piece.name; }
+
+  // Turns the piece to its smallest bounding box that fits (landscape
+  // preferred, for shelves), puts its caption above, and moves its box's
+  // corner to the origin.
+  void orient(Piece& piece, double width, double height) const {
+    const std::vector<Vec2> points = points_of(piece);
+    double best_area = 1e300, best_angle = 0.0;
+    bool fits = false;
+    auto consider = [&](double a) {
+      const Affine2 r = rotation(a);
+      std::vector<Vec2> turned;
+      for (const Vec2& v : points) turned.push_back(r(v));
+      const Vec2 size = box_of(turned).sizes();
+      const double w = std::max(size.x(), caption_width(piece)), h = size.y() + kCaptionMm + 1.5;
+      const bool ok = w <= width && h <= height;
+      const double area = w * h * (size.x() >= size.y() ? 1.0 : 1.02);  // landscape breaks ties
+      if ((ok && !fits) || (ok == fits && area < best_area - 1e-9)) {
+        fits = ok;
+        best_area = area;
+        best_angle = a;
+      }
+    };
+    // The best box has a side along some direction between two points of the piece.
+    for (size_t i = 0; i < points.size(); ++i)
+      for (size_t k = i + 1; k < points.size(); ++k) {
+        const Vec2 d = points[k] - points[i];
+        if (d.norm() < 1.0) continue;
+        const double a = -std::atan2(d.y(), d.x());
+        consider(a);
+        consider(a + 0.5 * kPi);
+      }
+    consider(0.0);
+    consider(0.5 * kPi);
+    transform(piece, rotation(best_angle));
+    Eigen::AlignedBox2d box = box_of(points_of(piece));
+    transform(piece, translation(Vec2(-box.min().x(), -box.min().y() + kCaptionMm + 1.5)));
+    piece.caption_at = Vec2(0.0, kCaptionMm);
+    box = box_of(points_of(piece));
+    piece.bounds = Eigen::AlignedBox2d(Vec2::Zero(), Vec2(std::max(box.max().x(), caption_width(piece)), box.max().y()));
+    if (!fits) {
+      const Vec2 size = piece.bounds.sizes();
+      throw Error("blueprint: piece " + std::to_string(piece.part) + " (" + piece.name +
+                  (piece.faces.size() > 1 ? ", front and reverse side by side" : "") + ") needs " +
+                  fmt(std::min(size.x(), size.y())) + " x " + fmt(std::max(size.x(), size.y())) + " mm, more than the " +
+                  fmt(width) + " x " + fmt(height) + " mm printable on " + to_string(options.paper) +
+                  " paper inside the margins: choose larger paper (or smaller margins), or scale the design down");
+    }
+  }
+
+  Piece make_piece(int patch, double width, double height) const {
+    const Patch& p = m.patches[patch];
+    if (p.role == PatchRole::Ground) {
+      Piece piece = build_piece(patch, -1, false);
+      cut_outline(piece);
+      orient(piece, width, height);
+      return piece;
+    }
+    // The fold edge: a free edge with the whole patch on one side of it, so
+    // the mirrored reverse lies clear; the most compact valid piece wins.
+    const std::vector<Segment> busy = busy_segments(patch);
+    const size_t n = p.polygon.size();
+    Piece best;
+    double best_area = 1e300;
+    for (bool separate : {false, true}) {
+      for (size_t i = 0; i < n; ++i) {
+        const Segment e{p.polygon[i], p.polygon[(i + 1) % n]};
+        if (e.length() < 2.0 || (!separate && side_of(p.polygon, e.a, e.b) == 0)) continue;
+        bool free = true;
+        for (const Segment& s : busy) {
+          double t0 = 0, t1 = 0;
+          free = free && !collinear_overlap(e, s.a, s.b, t0, t1);
+        }
+        if (!free && !separate) continue;
+        Piece piece = build_piece(patch, static_cast<int>(i), separate);
+        if (self_overlaps(piece)) continue;
+        cut_outline(piece);
+        try {
+          orient(piece, width, height);
+        } catch (const Error&) {
+          continue;
+        }
+        const double area = piece.bounds.volume() - 1e-3 * e.length();
+        if (area < best_area) {
+          best_area = area;
+          best = piece;
+        }
+      }
+      if (!best.faces.empty()) return best;
+    }
+    // Nothing fits or folds: say why.
+    Piece piece = build_piece(patch, 0, true);
+    if (self_overlaps(piece))
+      throw Error("blueprint: the glue tabs of " + piece_name(patch) + " overlap its own faces");
+    cut_outline(piece);
+    orient(piece, width, height);  // throws with the sizes
+    throw Error("blueprint: " + piece_name(patch) + " could not be laid out");
+  }
+};
+
+// First-fit decreasing-height shelf packing of the pieces' boxes, a piece
+// turned a quarter when only that fits a shelf.
+std::vector<BlueprintPage> pack(std::vector<Piece> pieces, const Eigen::AlignedBox2d& area, double gap) {
+  struct Shelf {
+    size_t page;
+    double y, height, x;
+  };
+  std::stable_sort(pieces.begin(), pieces.end(),
+                   [](const Piece& a, const Piece& b) { return a.bounds.sizes().y() > b.bounds.sizes().y() + 1e-9; });
+  std::vector<BlueprintPage> pages;
+  std::vector<Shelf> shelves;
+  std::vector<double> page_used;  // height used by shelves on each page
+  const double width = area.sizes().x(), height = area.sizes().y();
+  auto place = [&](Piece& piece, const Shelf& shelf) {
+    const Vec2 at(area.min().x() + shelf.x, area.min().y() + shelf.y);
+    const Affine2 move{Eigen::Matrix2d::Identity(), at};
+    for (PieceFace& face : piece.faces) face.outline = mapped(move, face.outline), face.from_flat = move * face.from_flat;
+    for (GlueTab& t : piece.tabs) t.outline = mapped(move, t.outline), t.base = mapped(move, t.base);
+    for (FoldLine& l : piece.folds) l.line = mapped(move, l.line);
+    for (GlueMark& g : piece.marks) g.outline = mapped(move, g.outline);
+    for (SlitCut& s : piece.slits) s.line = mapped(move, s.line);
+    for (Segment& s : piece.flap_edges) s = mapped(move, s);
+    for (Polygon2& c : piece.cut) c = mapped(move, c);
+    piece.caption_at = move(piece.caption_at);
+    piece.bounds = Eigen::AlignedBox2d(move(piece.bounds.min()), move(piece.bounds.max()));
+    pages[shelf.page].pieces.push_back(piece);
+  };
+  for (Piece& piece : pieces) {
+    const Vec2 size = piece.bounds.sizes();
+    bool placed = false;
+    for (Shelf& shelf : shelves) {
+      if (shelf.x + size.x() <= width + 1e-9 && size.y() <= shelf.height + 1e-9) {
+        place(piece, shelf);
+        shelf.x += size.x() + gap;
+        placed = true;
+        break;
+      }
+    }
+    if (placed) continue;
+    size_t page = 0;
+    while (page < pages.size() && page_used[page] + size.y() > height + 1e-9) ++page;
+    if (page == pages.size()) {
+      pages.emplace_back();
+      page_used.push_back(0.0);
+    }
+    Shelf shelf{page, page_used[page], size.y(), 0.0};
+    page_used[page] += size.y() + gap;
+    place(piece, shelf);
+    shelf.x = size.x() + gap;
+    shelves.push_back(shelf);
+  }
+  for (BlueprintPage& page : pages)
+    std::sort(page.pieces.begin(), page.pieces.end(), [](const Piece& a, const Piece& b) { return a.part < b.part; });
+  return pages;
+}
+
+std::vector<std::string> wrap(const std::string& text, size_t width, const std::string& indent) {
+  std::vector<std::string> lines;
+  std::istringstream words(text);
+  std::string word, line;
+  while (words >> word) {
+    if (!line.empty() && line.size() + 1 + word.size() > width) {
+      lines.push_back(line);
+      line = indent;
+    }
+    line += (line.empty() || line == indent ? "" : " ") + word;
+  }
+  if (!line.empty()) lines.push_back(line);
+  return lines;
+}
+
+const char* face_name(int face) { return face > 0 ? "front" : "back"; }
+
+}  // namespace
+
+Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options) {
+  options.validate();
+  const Mechanism& m = design.mechanism;
+  if (m.patches.empty()) throw Error("blueprint: the design has no patches");
+  Blueprint bp;
+  bp.paper = options.paper;
+  bp.width_mm = options.paper == Paper::A4 ? 210.0 : 215.9;
+  bp.height_mm = options.paper == Paper::A4 ? 297.0 : 279.4;
+  bp.margin_mm = options.margin_mm;
+  bp.footer_mm = options.footer_mm;
+  bp.dpi = options.dpi;
+  bp.book_width_mm = design.page_width_mm;
+  bp.book_height_mm = design.page_height_mm;
+  const Eigen::AlignedBox2d area = bp.printable();
+  const double width = area.sizes().x(), height = area.sizes().y();
+  if (width < 50 || height < 50) throw Error("blueprint: the margins leave no room on the paper");
+
+  Layouter layouter(design, options);
+  // Part numbers: the ground first, then in building order (parents before children).
+  std::vector<int> order;
+  for (const Patch& p : m.patches)
+    if (p.role == PatchRole::Ground) order.push_back(p.id);
+  for (const Patch& p : m.patches)
+    if (p.role != PatchRole::Ground) order.push_back(p.id);
+  layouter.part_of.assign(m.patches.size(), 0);
+  for (size_t i = 0; i < order.size(); ++i) layouter.part_of[order[i]] = static_cast<int>(i) + 1;
+  layouter.add_hinge_joints();
+  layouter.add_glue_joints();
+  std::stable_sort(layouter.joints.begin(), layouter.joints.end(), [&](const Joint& a, const Joint& b) {
+    return std::max(layouter.part_of[a.carrier], layouter.part_of[a.destination]) <
+           std::max(layouter.part_of[b.carrier], layouter.part_of[b.destination]);
+  });
+  for (size_t i = 0; i < layouter.joints.size(); ++i) layouter.joints[i].label = "A" + std::to_string(i + 1);
+
+  std::vector<Piece> pieces;
+  for (int patch : order) {
+    Piece piece = layouter.make_piece(patch, width, height);
+    for (const nlohmann::json& t : design.textures) {
+      if (!t.contains("patch") || t["patch"].is_null() || t["patch"].get<int>() != patch) continue;
+      const int face = t.value("face", std::string("front")) == "front" ? 1 : -1;
+      for (PieceFace& f : piece.faces) {
+        if (f.face != face) continue;
+        std::filesystem::path path = t["path"].get<std::string>();
+        if (path.is_relative() && !options.texture_directory.empty()) path = std::filesystem::path(options.texture_directory) / path;
+        f.texture = path.string();
+        f.texture_origin = Vec2(t["origin"][0].get<double>(), t["origin"][1].get<double>());
+        f.texture_size = Vec2(t["size"][0].get<double>(), t["size"][1].get<double>());
+      }
+    }
+    pieces.push_back(piece);
+  }
+  bp.pages = pack(pieces, area, options.gap_mm);
+  for (const Patch& p : m.patches)
+    if (p.role == PatchRole::Ground) bp.ground_on_page = p.polygon;
+
+  // The assembly instructions, from the ground up.
+  std::vector<std::string> text;
+  auto step = [&](const std::string& s) {
+    const std::vector<std::string> lines = wrap(s, kLineChars, "    ");
+    text.insert(text.end(), lines.begin(), lines.end());
+  };
+  Eigen::AlignedBox2d ground_box;
+  for (const Vec2& v : bp.ground_on_page) ground_box.extend(v);
+  step("Print at 100% (no 'fit to page'): the scale bar on every sheet must measure 50 mm.");
+  step("Cut every piece out along the solid black lines, and cut the slits (short black lines inside pieces).");
+  step("Two-sided pieces: fold along the red dash-dot mountain line, blank sides together, and glue the two halves "
+       "back to back. Then crease every glue tab along its blue dashed valley line.");
+  step("A tab labelled A1 is glued onto the grey area labelled A1 on another piece. Glue on the tab's blank side.");
+  text.push_back("");
+  std::map<int, std::vector<std::string>> at_part;  // the joints made when a part goes on
+  for (const Joint& j : layouter.joints) {
+    const int cp = layouter.part_of[j.carrier], dp = layouter.part_of[j.destination];
+    const std::string on = "piece " + std::to_string(dp);
+    const std::string where = std::string("the ") + face_name(j.mark_face) + " of " + on + " at " + j.label;
+    std::string s;
+    switch (j.kind) {
+      case Joint::HingeTab:
+        s = "glue tab " + j.label + " of piece " + std::to_string(cp) + " onto " + where + " (a hinge: leave the crease free)";
+        break;
+      case Joint::GlueArea:
+        s = "glue the " + std::string(face_name(j.carrier_face)) + " area " + j.label + " of piece " +
+            std::to_string(cp) + " flat onto " + where;
+        break;
+      case Joint::FlatTab:
+        s = "glue the flat tab " + j.label + " of piece " + std::to_string(cp) + " onto " + where +
+            ", edges meeting on the hinge line";
+        break;
+      case Joint::SlitTab:
+        s = "push the tab " + j.label + " of piece " + std::to_string(cp) + " through the slit in " + on +
+            " and glue it onto " + where;
+        break;
+    }
+    if (dp == 1 && j.mark_face < 0) s += " (underneath piece 1: do this before gluing piece 1 onto the book page)";
+    at_part[std::max(cp, dp)].push_back(s);
+  }
+  std::map<int, std::vector<std::string>> slides;
+  for (const Slit& s : m.slits)
+    slides[std::max(layouter.part_of[s.slide_patch], layouter.part_of[s.patch])].push_back(
+        "thread the free end of piece " + std::to_string(layouter.part_of[s.slide_patch]) + " through its slit in piece " +
+        std::to_string(layouter.part_of[s.patch]));
+  step("1. Piece 1 is the ground: glue it onto the book page (" + fmt(bp.book_width_mm, 0) + " x " +
+       fmt(bp.book_height_mm, 0) + " mm) as the diagram shows, its box " + fmt(ground_box.min().x() + 0.5 * bp.book_width_mm) +
+       " mm from the page's left edge and " + fmt(ground_box.min().y() + 0.5 * bp.book_height_mm) +
+       " mm from its bottom edge, the page lying open and flat.");
+  for (size_t i = 1; i < order.size(); ++i) {
+    const int part = static_cast<int>(i) + 1;
+    std::string s = std::to_string(part) + ". Piece " + std::to_string(part) + " (" + layouter.patch_name(order[i]) + "):";
+    std::vector<std::string> actions = at_part[part];
+    for (const std::string& t : slides[part]) actions.push_back(t);
+    for (size_t k = 0; k < actions.size(); ++k) s += (k ? "; " : " ") + actions[k];
+    if (actions.empty()) s += " nothing joins it yet.";
+    else s += ".";
+    step(s);
+  }
+  bool has_tab = false;
+  for (const Patch& p : m.patches) has_tab = has_tab || p.role == PatchRole::Tab;
+  if (has_tab) {
+    std::string parts;
+    for (size_t i = 0; i < order.size(); ++i)
+      if (m.patches[order[i]].role == PatchRole::Tab) parts += (parts.empty() ? "" : ", ") + std::to_string(i + 1);
+    step("The pull-tab is pieces " + parts + ": with the book open, push and pull its handle to transform the pop-up.");
+  }
+  // Pages of lines; the first also holds the title and the diagram.
+  const double text_height = height - bp.assembly_title_mm;
+  const size_t first_lines =
+      static_cast<size_t>(std::max(1.0, (text_height - bp.assembly_diagram_mm) / bp.assembly_line_mm));
+  const size_t later_lines = static_cast<size_t>(std::max(1.0, text_height / bp.assembly_line_mm));
+  for (size_t at = 0; at < text.size();) {
+    const size_t take = std::min(text.size() - at, bp.assembly_pages.empty() ? first_lines : later_lines);
+    bp.assembly_pages.emplace_back(text.begin() + static_cast<long>(at), text.begin() + static_cast<long>(at + take));
+    at += take;
+  }
+  return bp;
+}
+
+}  // namespace popup

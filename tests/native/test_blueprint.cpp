@@ -1,0 +1,381 @@
+// The blueprint layout (paper section 4.5): each printed piece equals its
+// patch, each tab lands on its hinge, each slit is long enough, nothing
+// overlaps and everything is inside the margins, on A4 and on Letter.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "popup/blueprint.h"
+#include "popup/motion.h"
+#include "support.h"
+
+namespace popup {
+namespace {
+
+struct Case {
+  std::string design;
+  Paper paper;
+};
+
+std::vector<Case> cases() {
+  std::vector<Case> out;
+  for (const std::string& name : testing::example_names())
+    for (Paper paper : {Paper::A4, Paper::Letter}) out.push_back({name, paper});
+  return out;
+}
+
+std::string case_name(const ::testing::TestParamInfo<Case>& info) {
+  return info.param.design + "_" + to_string(info.param.paper);
+}
+
+std::vector<double> edge_lengths(const Polygon2& polygon) {
+  std::vector<double> lengths;
+  for (size_t i = 0; i < polygon.size(); ++i) lengths.push_back((polygon[(i + 1) % polygon.size()] - polygon[i]).norm());
+  return lengths;
+}
+
+// True when two polygons have the same edge lengths in the same cyclic order
+// (either way round), within the tolerance.
+bool same_edges(const Polygon2& a, const Polygon2& b, double tolerance) {
+  const std::vector<double> la = edge_lengths(a);
+  std::vector<double> lb = edge_lengths(b);
+  if (la.size() != lb.size()) return false;
+  const size_t n = la.size();
+  for (int direction : {1, -1}) {
+    for (size_t shift = 0; shift < n; ++shift) {
+      bool equal = true;
+      for (size_t i = 0; i < n && equal; ++i) equal = std::abs(la[i] - lb[(shift + i) % n]) <= tolerance;
+      if (equal) return true;
+    }
+    if (direction == 1) std::reverse(lb.begin(), lb.end());
+  }
+  return false;
+}
+
+Affine2 inverse(const Affine2& f) {
+  Affine2 r;
+  r.linear = f.linear.inverse();
+  r.offset = -r.linear * f.offset;
+  return r;
+}
+
+double distance_to_line(const Vec2& p, const Vec2& a, const Vec2& b) {
+  return std::abs(cross(b - a, p - a)) / (b - a).norm();
+}
+
+std::vector<Polygon2> paper_of(const Piece& piece) {
+  std::vector<Polygon2> parts;
+  for (const PieceFace& f : piece.faces) parts.push_back(f.outline);
+  for (const GlueTab& t : piece.tabs) parts.push_back(t.outline);
+  return parts;
+}
+
+class BlueprintLayout : public ::testing::TestWithParam<Case> {
+ protected:
+  void SetUp() override {
+    design = testing::example(GetParam().design);
+    BlueprintOptions options;
+    options.paper = GetParam().paper;
+    blueprint = layout_blueprint(design, options);
+    for (const BlueprintPage& page : blueprint.pages)
+      for (const Piece& piece : page.pieces) pieces.push_back(&piece);
+  }
+  const Piece& piece_of_patch(int patch) const {
+    for (const Piece* p : pieces)
+      if (p->patch == patch) return *p;
+    throw Error("no piece for patch " + std::to_string(patch));
+  }
+  Design design;
+  Blueprint blueprint;
+  std::vector<const Piece*> pieces;
+};
+
+TEST_P(BlueprintLayout, EveryPatchIsOnePieceWhoseFacesEqualIt) {
+  ASSERT_EQ(pieces.size(), design.mechanism.patches.size());
+  std::set<int> patches, parts;
+  for (const Piece* piece : pieces) {
+    const Patch& patch = design.mechanism.patches[piece->patch];
+    patches.insert(piece->patch);
+    parts.insert(piece->part);
+    // The ground is glued onto the book page with its back: front only.
+    ASSERT_EQ(piece->faces.size(), patch.role == PatchRole::Ground ? 1u : 2u) << piece->name;
+    for (const PieceFace& face : piece->faces) {
+      EXPECT_TRUE(same_edges(face.outline, patch.polygon, 0.1)) << piece->name << " face " << face.face;
+      // Front as seen from the front (no mirror on the sheet, whose y runs down), reverse mirrored.
+      const double det = face.from_flat.linear.determinant();
+      EXPECT_NEAR(std::abs(det), 1.0, 1e-9) << "true scale";
+      EXPECT_EQ(det < 0, face.face > 0) << piece->name;
+      for (size_t k = 0; k < patch.polygon.size(); ++k)
+        EXPECT_LT((face.from_flat(patch.polygon[k]) - face.outline[face.face > 0 ? k : patch.polygon.size() - 1 - k]).norm(), 1e-6);
+    }
+  }
+  EXPECT_EQ(patches.size(), pieces.size());
+  EXPECT_EQ(*parts.begin(), 1);
+  EXPECT_EQ(*parts.rbegin(), static_cast<int>(pieces.size()));
+  for (const Piece* piece : pieces)
+    EXPECT_EQ(piece->part == 1, design.mechanism.patches[piece->patch].role == PatchRole::Ground) << piece->name;
+}
+
+TEST_P(BlueprintLayout, TwoSidedPiecesFoldOnAMountainLineAlongAnEdge) {
+  for (const Piece* piece : pieces) {
+    int mountains = 0;
+    for (const FoldLine& fold : piece->folds) {
+      if (fold.kind != FoldKind::Mountain) continue;
+      ++mountains;
+      // The fold is an edge of both faces: they meet there, mirrored.
+      for (const PieceFace& face : piece->faces) {
+        bool on_edge = false;
+        for (size_t k = 0; k < face.outline.size(); ++k) {
+          const Vec2& a = face.outline[k];
+          const Vec2& b = face.outline[(k + 1) % face.outline.size()];
+          on_edge = on_edge || ((a - fold.line.a).norm() < 1e-6 && (b - fold.line.b).norm() < 1e-6) ||
+                    ((a - fold.line.b).norm() < 1e-6 && (b - fold.line.a).norm() < 1e-6);
+        }
+        EXPECT_TRUE(on_edge) << piece->name;
+      }
+    }
+    EXPECT_EQ(mountains, piece->faces.size() == 2 ? 1 : 0) << piece->name;
+  }
+}
+
+TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
+  const Mechanism& m = design.mechanism;
+  std::set<int> hinges_with_tabs;
+  for (const Piece* piece : pieces) {
+    for (const GlueTab& tab : piece->tabs) {
+      // Its base is an edge of the tab and lies on an edge of one of the piece's faces.
+      EXPECT_LT((tab.outline[0] - tab.base.a).norm(), 1e-9);
+      EXPECT_LT((tab.outline[1] - tab.base.b).norm(), 1e-9);
+      if (tab.hinge >= 0) {
+        hinges_with_tabs.insert(tab.hinge);
+        const Hinge& h = m.hinges[tab.hinge];
+        ASSERT_TRUE(h.patches[0] == piece->patch || h.patches[1] == piece->patch) << tab.label;
+        bool on_hinge = false;
+        for (const PieceFace& face : piece->faces) {
+          const Affine2 back = inverse(face.from_flat);
+          const Vec2 a = back(tab.base.a), b = back(tab.base.b);
+          const Line2 line{h.line[0], (h.line[1] - h.line[0]).normalized()};
+          const double length = (h.line[1] - h.line[0]).norm();
+          on_hinge = on_hinge || (distance_to_line(a, h.line[0], h.line[1]) < 1e-6 &&
+                                  distance_to_line(b, h.line[0], h.line[1]) < 1e-6 && line.position(a) > -1e-6 &&
+                                  line.position(a) < length + 1e-6 && line.position(b) > -1e-6 &&
+                                  line.position(b) < length + 1e-6);
+        }
+        EXPECT_TRUE(on_hinge) << piece->name << " tab " << tab.label;
+      }
+      // A trapezoid, never over its own piece's faces.
+      EXPECT_EQ(tab.outline.size(), 4u);
+      for (const PieceFace& face : piece->faces)
+        EXPECT_LT(overlap_area(tab.outline, face.outline), 0.01) << piece->name << " tab " << tab.label;
+      // Exactly one mark with its label, on the piece it names, inside a face there.
+      int marks = 0;
+      for (const Piece* other : pieces)
+        for (const GlueMark& mark : other->marks) {
+          if (mark.label != tab.label) continue;
+          ++marks;
+          EXPECT_EQ(other->part, tab.destination_part);
+          double inside = 0.0;
+          for (const PieceFace& face : other->faces) inside = std::max(inside, overlap_area(mark.outline, face.outline));
+          EXPECT_NEAR(inside, std::abs(signed_area(mark.outline)), 0.01) << tab.label;
+          // A hinge tab covers its mark exactly; a flat one through a slit is glued beyond it.
+          if (tab.hinge >= 0) {
+            EXPECT_NEAR(std::abs(signed_area(mark.outline)), std::abs(signed_area(tab.outline)), 1e-6) << tab.label;
+          } else {
+            EXPECT_LE(std::abs(signed_area(mark.outline)), std::abs(signed_area(tab.outline)) + 1e-6) << tab.label;
+          }
+        }
+      EXPECT_EQ(marks, 1) << tab.label;
+    }
+  }
+  // Every hinge has a tab unless the hinge of the patches its two patches are glued onto makes it.
+  for (const Hinge& h : m.hinges) {
+    if (hinges_with_tabs.count(h.id)) continue;
+    const int ga = m.patches[h.patches[0]].glued_to, gb = m.patches[h.patches[1]].glued_to;
+    bool hosts_hinged = false;
+    for (const Hinge& other : m.hinges)
+      hosts_hinged = hosts_hinged || (other.patches[0] == ga && other.patches[1] == gb) ||
+                     (other.patches[0] == gb && other.patches[1] == ga);
+    EXPECT_TRUE(ga >= 0 && gb >= 0 && hosts_hinged) << "hinge " << h.id << " has no tab";
+  }
+}
+
+// The mark sits on the face the tab's piece swings towards as the pop-up opens.
+TEST_P(BlueprintLayout, HingeMarksAreOnTheFaceTheHingedPieceOpensTowards) {
+  const Mechanism& m = design.mechanism;
+  for (const Piece* carrier : pieces)
+    for (const GlueTab& tab : carrier->tabs) {
+      if (tab.hinge < 0) continue;
+      const Hinge& h = m.hinges[tab.hinge];
+      const int destination = h.patches[0] == carrier->patch ? h.patches[1] : h.patches[0];
+      const Piece& target = piece_of_patch(destination);
+      if (target.faces.size() < 2) continue;
+      // Independently of the layout: where the carrier's centre goes at mid-motion.
+      const std::vector<Pose> poses = patch_poses(m, 0.5);
+      Vec2 centre = Vec2::Zero();
+      for (const Vec2& v : m.patches[carrier->patch].polygon) centre += v;
+      centre /= static_cast<double>(m.patches[carrier->patch].polygon.size());
+      const double z = (poses[destination].inverse() * poses[carrier->patch] * lift(centre)).z();
+      for (const GlueMark& mark : target.marks) {
+        if (mark.label != tab.label) continue;
+        const double on_front = overlap_area(mark.outline, target.faces[0].outline);
+        const double on_back = overlap_area(mark.outline, target.faces[1].outline);
+        EXPECT_EQ(on_front > on_back, z > 0) << tab.label << " on " << target.name;
+      }
+    }
+}
+
+TEST_P(BlueprintLayout, SlitsAreAtLeastAsLongAsTheirSlidePatchIsWide) {
+  const Mechanism& m = design.mechanism;
+  for (const Slit& slit : m.slits) {
+    const Patch& slide = m.patches[slit.slide_patch];
+    // The slide patch's width is its hinge's length.
+    double width = 0.0;
+    for (const Hinge& h : m.hinges)
+      if (h.patches[0] == slide.id || h.patches[1] == slide.id) width = (h.line[1] - h.line[0]).norm();
+    ASSERT_GT(width, 0.0);
+    const Piece& host = piece_of_patch(slit.patch);
+    int cuts = 0;
+    for (const SlitCut& cut : host.slits) {
+      if (cut.slide_patch != slide.id) continue;
+      ++cuts;
+      EXPECT_GE(cut.line.length(), width) << host.name;
+      EXPECT_GE(cut.line.length(), (slit.line[1] - slit.line[0]).norm() - 1e-9) << host.name;
+      bool inside = false;
+      for (const PieceFace& face : host.faces) {
+        const Affine2 back = inverse(face.from_flat);
+        // On the slit's own line, through both layers.
+        inside = inside || (distance_to_line(back(cut.line.a), slit.line[0], slit.line[1]) < 1e-6 &&
+                            distance_to_line(back(cut.line.b), slit.line[0], slit.line[1]) < 1e-6);
+      }
+      EXPECT_TRUE(inside) << host.name;
+    }
+    EXPECT_EQ(cuts, static_cast<int>(host.faces.size())) << "a slit on each layer of " << host.name;
+  }
+}
+
+TEST_P(BlueprintLayout, NothingOverlapsAndAllIsInsideTheMargins) {
+  const Eigen::AlignedBox2d area = blueprint.printable();
+  EXPECT_NEAR(blueprint.width_mm, GetParam().paper == Paper::A4 ? 210.0 : 215.9, 1e-9);
+  EXPECT_NEAR(blueprint.height_mm, GetParam().paper == Paper::A4 ? 297.0 : 279.4, 1e-9);
+  for (const BlueprintPage& page : blueprint.pages) {
+    ASSERT_FALSE(page.pieces.empty());
+    for (size_t i = 0; i < page.pieces.size(); ++i) {
+      const Piece& a = page.pieces[i];
+      EXPECT_TRUE(area.contains(a.bounds)) << a.name;
+      for (const Polygon2& part : paper_of(a))
+        for (const Vec2& v : part) EXPECT_TRUE(area.contains(v)) << a.name << " at " << v.transpose();
+      for (size_t k = i + 1; k < page.pieces.size(); ++k)
+        for (const Polygon2& p : paper_of(a))
+          for (const Polygon2& q : paper_of(page.pieces[k]))
+            EXPECT_LT(overlap_area(p, q), 1e-6) << a.name << " and " << page.pieces[k].name;
+    }
+  }
+  // Cut lines go round everything that is paper: every part's vertices lie on them.
+  for (const Piece* piece : pieces) {
+    ASSERT_FALSE(piece->cut.empty());
+    double cut_length = 0.0;
+    for (const Polygon2& loop : piece->cut) {
+      EXPECT_GE(loop.size(), 3u);
+      for (double l : edge_lengths(loop)) cut_length += l;
+    }
+    double perimeter = 0.0;
+    for (const Polygon2& part : paper_of(*piece))
+      for (double l : edge_lengths(part)) perimeter += l;
+    double inner = 0.0;
+    for (const FoldLine& f : piece->folds) inner += 2 * f.line.length();
+    for (const Segment& s : piece->flap_edges) inner += 2 * s.length();
+    EXPECT_NEAR(cut_length, perimeter - inner, 1e-6) << piece->name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, BlueprintLayout, ::testing::ValuesIn(cases()), case_name);
+
+TEST(Blueprint, PiecesPackOnFewSheets) {
+  // The pieces of every example fit on at most twice the sheets their boxes' area needs.
+  for (const std::string& name : testing::example_names()) {
+    const Blueprint bp = layout_blueprint(testing::example(name));
+    double boxes = 0.0;
+    for (const BlueprintPage& page : bp.pages)
+      for (const Piece& piece : page.pieces) boxes += piece.bounds.volume();
+    const double sheet = bp.printable().volume();
+    EXPECT_LE(static_cast<double>(bp.pages.size()), std::ceil(2.0 * boxes / sheet) + 1) << name;
+  }
+}
+
+TEST(Blueprint, LetterAndA4DifferInSize) {
+  const Design design = testing::example("figure9");
+  BlueprintOptions letter;
+  letter.paper = Paper::Letter;
+  const Blueprint a = layout_blueprint(design), b = layout_blueprint(design, letter);
+  EXPECT_GT(b.printable().sizes().x(), a.printable().sizes().x());
+  EXPECT_LT(b.printable().sizes().y(), a.printable().sizes().y());
+  EXPECT_EQ(a.piece_count(), b.piece_count());
+  EXPECT_FALSE(a.assembly_pages.empty());
+}
+
+TEST(Blueprint, OppositeLinkagesAndThePullTabPassThroughSlits) {
+  const Design design = testing::example("pm_on_pm_opposite");
+  const Blueprint bp = layout_blueprint(design);
+  int tab_slits = 0;
+  for (const BlueprintPage& page : bp.pages)
+    for (const Piece& piece : page.pieces)
+      for (const SlitCut& slit : piece.slits)
+        if (slit.slide_patch < 0) {
+          ++tab_slits;
+          EXPECT_GT(slit.needed_mm, 5.0) << piece.name;
+          EXPECT_NEAR(slit.line.length(), slit.needed_mm + 2 * BlueprintOptions().slit_clearance_mm, 1e-9) << piece.name;
+        }
+  // The child's T2 (through the root's T3) and the pull-tab's T2 (through the ground, one layer).
+  EXPECT_EQ(tab_slits, 2 + 1);
+}
+
+TEST(Blueprint, APieceLargerThanThePaperIsRefusedWithItsSize) {
+  Design design = testing::example("pm_root");
+  // Three times the size: 300 mm hinges.
+  std::vector<double>& p = design.tree.nodes[0].parameters;
+  for (size_t k = 1; k < p.size(); ++k) p[k] *= 3.0;
+  design.mechanism = build_mechanism(design.tree);
+  design.motion = {};
+  const std::string message = testing::error_message([&] { layout_blueprint(design); });
+  EXPECT_NE(message.find("piece "), std::string::npos) << message;
+  EXPECT_NE(message.find(" mm, more than the 190.0 x 265.0 mm printable on a4"), std::string::npos) << message;
+  EXPECT_NE(message.find("choose larger paper"), std::string::npos) << message;
+}
+
+TEST(Blueprint, BadOptionsAreRefused) {
+  const Design design = testing::example("pm_root");
+  BlueprintOptions options;
+  options.dpi = 10;
+  EXPECT_NE(testing::error_message([&] { layout_blueprint(design, options); }).find("dpi must be 30 to 1200"),
+            std::string::npos);
+  options = {};
+  options.tab_depth_mm = 0.0;
+  EXPECT_NE(testing::error_message([&] { layout_blueprint(design, options); }).find("tab depth"), std::string::npos);
+  EXPECT_NE(testing::error_message([] { paper_from_string("a3"); }).find("unknown paper 'a3': choose a4 or letter"),
+            std::string::npos);
+}
+
+TEST(Blueprint, TexturesResolveBesideTheDesign) {
+  Design design = testing::example("pm_root");
+  design.textures = nlohmann::json::array(
+      {{{"patch", 1}, {"face", "back"}, {"path", "t/p1_back.png"}, {"origin", {-50, -10}}, {"size", {100, 30}}}});
+  BlueprintOptions options;
+  options.texture_directory = "designs";
+  const Blueprint bp = layout_blueprint(design, options);
+  int found = 0;
+  for (const BlueprintPage& page : bp.pages)
+    for (const Piece& piece : page.pieces)
+      for (const PieceFace& face : piece.faces)
+        if (!face.texture.empty()) {
+          ++found;
+          EXPECT_EQ(piece.patch, 1);
+          EXPECT_EQ(face.face, -1);
+          EXPECT_EQ(face.texture, "designs/t/p1_back.png");
+          EXPECT_EQ(face.texture_size, Vec2(100, 30));
+        }
+  EXPECT_EQ(found, 1);
+}
+
+}  // namespace
+}  // namespace popup
