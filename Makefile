@@ -33,8 +33,8 @@ test-native:
 test-python:
 	@$$(cat $(PYTHON_FILE)) -m pytest -q tests/python
 
-# The demo designs a pop-up from a sample picture pair, paints it and checks
-# it, and simulates and checks every hand-built example design. (The add-on
+# The demo designs a pop-up from a sample picture pair, paints it, checks it
+# and prints its blueprint, and simulates and checks every hand-built example design. (The add-on
 # makes it the full job: Blender scene, preview video, blueprint.)
 DEMO_SOURCE ?= blend_samples/pictures/car.png
 DEMO_TARGET ?= blend_samples/pictures/robot.png
@@ -44,6 +44,7 @@ demo: build
 	@$(BUILD)/popup-book paint $(DEMO_OUT)/design.json -o $(DEMO_OUT)/design.json --dpi 150
 	@$(BUILD)/popup-book check $(DEMO_OUT)/design.json > $(DEMO_OUT)/design.check.txt \
 	  || { cat $(DEMO_OUT)/design.check.txt; exit 1; }
+	@$(BUILD)/popup-book blueprint $(DEMO_OUT)/design.json -o $(DEMO_OUT)/blueprint.pdf --svg $(DEMO_OUT)/blueprint.svg --dpi 150
 	@set -e; for design in blend_samples/designs/*.json; do \
 	  name=$$(basename $$design .json); \
 	  $(BUILD)/popup-book simulate $$design -o $(DEMO_OUT)/examples/$$name.json > /dev/null; \
@@ -51,7 +52,8 @@ demo: build
 	    || { cat $(DEMO_OUT)/examples/$$name.check.txt; exit 1; }; \
 	done
 	@echo "demo: the designed pop-up is $(DEMO_OUT)/design.json (textures in $(DEMO_OUT)/design_textures/,"
-	@echo "      check report $(DEMO_OUT)/design.check.txt); the examples, simulated and checked, are in $(DEMO_OUT)/examples/"
+	@echo "      check report $(DEMO_OUT)/design.check.txt, blueprint $(DEMO_OUT)/blueprint.pdf and .svg);"
+	@echo "      the examples, simulated and checked, are in $(DEMO_OUT)/examples/"
 
 # Solver speed and energy on the benchmark cases (the paper preset capped).
 PAPER_LIMIT ?= 60

@@ -223,8 +223,7 @@ struct Joint {
   int tab_half = 1;      // the carrier half it hangs on: +1 front, -1 reverse
   Polygon2 mark;         // flat layout: where it is glued on the destination
   int mark_face = 1;
-  Polygon2 carrier_mark;  // GlueArea: the glued face of the carrier
-  int carrier_face = 1;
+  int carrier_face = 1;  // GlueArea: the carrier's face glued over the same area
   Segment slit;          // SlitTab: on the destination
   double slit_needed = 0.0;  // SlitTab: the tab's width where it passes
   std::string label;
@@ -237,10 +236,10 @@ struct Layouter {
   std::vector<std::vector<Pose>> poses;
   std::vector<Joint> joints;
   std::vector<int> part_of;  // patch -> part number
-  double angle;
+  double tab_angle;
 
   Layouter(const Design& d, const BlueprintOptions& o)
-      : design(d), options(o), m(d.mechanism), poses(opening_poses(d)), angle(deg2rad(o.tab_angle_deg)) {}
+      : design(d), options(o), m(d.mechanism), poses(opening_poses(d)), tab_angle(deg2rad(o.tab_angle_deg)) {}
 
   std::string patch_name(int id) const {
     const Patch& p = m.patches[id];
@@ -281,7 +280,7 @@ struct Layouter {
     double best = 0.0;
     for (int side : {-carrier_side, carrier_side}) {  // unfolded first
       if (destination_side != 0 && side != destination_side) continue;
-      const Polygon2 tab = fit_tab(h.line[0], h.line[1], side * line.normal(), dp, options.tab_depth_mm, angle);
+      const Polygon2 tab = fit_tab(h.line[0], h.line[1], side * line.normal(), dp, options.tab_depth_mm, tab_angle);
       double area = tab.empty() ? 0.0 : std::abs(signed_area(tab));
       // Rather not where another tab is glued already.
       for (const Joint& other : joints)
@@ -329,7 +328,6 @@ struct Layouter {
         j.kind = Joint::GlueArea;
         j.mark = clip_to(p.polygon, host.polygon);
         j.mark_face = p.glued_side >= 0 ? 1 : -1;
-        j.carrier_mark = j.mark;
         j.carrier_face = -j.mark_face;
         joints.push_back(j);
         continue;
@@ -344,7 +342,7 @@ struct Layouter {
       const bool opposite = p.node < 0 || design.tree.nodes[p.node].linkage == LinkageKind::Opposite;
       if (!opposite) {
         j.kind = Joint::FlatTab;
-        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, angle);
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, tab_angle);
         j.mark = j.tab;
         j.mark_face = g;
         j.tab_half = g;
@@ -352,7 +350,7 @@ struct Layouter {
         // Through a slit near the hinge line, glued on the host's other face beyond it.
         j.kind = Joint::SlitTab;
         const double inset = options.slit_inset_mm;
-        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, angle, inset);
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, tab_angle, inset);
         if (!j.tab.empty()) {
           const Line2 slit_line{j.base.a + inset * inwards, line.direction};
           // What lies beyond the slit is glued: the side of the slit line away from the base.
@@ -464,7 +462,7 @@ struct Layouter {
           piece.flap_edges.push_back(tab.base);
       }
       if (j.carrier == patch && j.kind == Joint::GlueArea)
-        piece.marks.push_back(mark(j.label, j.carrier_mark, j.carrier_face, part_of[j.destination], half, fold_edge));
+        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, fold_edge));
       if (j.destination == patch) {
         piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, fold_edge));
         if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, fold_edge);

@@ -25,6 +25,8 @@ std::vector<Case> cases() {
   return out;
 }
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.design << " on " << to_string(c.paper); }
+
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
   return info.param.design + "_" + to_string(info.param.paper);
 }
