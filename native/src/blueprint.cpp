@@ -182,7 +182,7 @@ Polygon2 fit_tab(const Vec2& a, const Vec2& b, const Vec2& normal, const Polygon
   for (double scale : {1.0, 0.75, 0.5, 0.35}) {
     for (double inset : {0.12, 0.2, 0.3}) {
       const double d = scale * depth;
-      const double in = std::min(inset * length, std::max(1.0, 0.5 * inset * length));
+      const double in = std::min(inset * length, 25.0 * inset);  // short ends on long hinges
       const double top = length - 2 * in - 2 * (d + extra_depth) / std::tan(angle);
       if (top < 0.15 * length) continue;
       Polygon2 tab = trapezoid(a, b, normal, d + extra_depth, angle, in);

@@ -358,10 +358,21 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
     if (mark.underneath) s.dash = std::vector<double>{1.0, 1.0};
     canvas.path(Layer::Print, mark.outline, true, s);
   }
-  for (const GlueMark& mark : piece.marks) {  // labels over every area, where areas overlap
+  // Labels over every area, moved down past each other where areas overlap.
+  std::vector<Eigen::AlignedBox2d> taken;
+  for (const GlueMark& mark : piece.marks) {
     const double size = label_size(mark.outline, 3.0);
-    canvas.text(centre_of(mark.outline) + Vec2(0, 0.35 * size), mark.label + (mark.underneath ? " under" : ""), size, 0.5,
-                true, kBlack);
+    const std::string label = mark.label + (mark.underneath ? " under" : "");
+    const Vec2 half(0.32 * size * static_cast<double>(label.size()), 0.5 * size);
+    Vec2 at = centre_of(mark.outline);
+    for (int tries = 0; tries < 8; ++tries) {
+      bool clear = true;
+      for (const Eigen::AlignedBox2d& box : taken) clear = clear && !box.intersects(Eigen::AlignedBox2d(at - half, at + half));
+      if (clear) break;
+      at.y() += 1.2 * size;
+    }
+    taken.emplace_back(at - half, at + half);
+    canvas.text(at + Vec2(0, 0.35 * size), label, size, 0.5, true, kBlack);
   }
   for (const Segment& edge : piece.flap_edges) {
     Style s;
