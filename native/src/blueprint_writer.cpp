@@ -233,7 +233,7 @@ class SvgCanvas : public Canvas {
                           std::to_string(bgra.rows) + "\" preserveAspectRatio=\"none\" transform=\"matrix(" +
                           number(l(0, 0)) + " " + number(l(1, 0)) + " " + number(l(0, 1)) + " " + number(l(1, 1)) + " " +
                           number(to_sheet.offset.x()) + " " + number(to_sheet.offset.y()) +
-                          ")\" href=\"data:image/png;base64," + base64(png) + "\"/></g>");
+                          ")\" xlink:href=\"data:image/png;base64," + base64(png) + "\"/></g>");
   }
   void next_page() override { ++page_; }
 
