@@ -212,6 +212,53 @@ int opening_side(const std::vector<std::vector<Pose>>& poses, const Mechanism& m
   return best >= 0 ? 1 : -1;
 }
 
+// Everything of a piece that is paper: faces and tabs.
+std::vector<Polygon2> paper_of(const Piece& piece) {
+  std::vector<Polygon2> parts;
+  for (const PieceFace& f : piece.faces) parts.push_back(f.outline);
+  for (const GlueTab& t : piece.tabs) parts.push_back(t.outline);
+  return parts;
+}
+
+std::vector<Vec2> points_of(const Piece& piece) {
+  std::vector<Vec2> points;
+  for (const Polygon2& part : paper_of(piece)) points.insert(points.end(), part.begin(), part.end());
+  return points;
+}
+
+Eigen::AlignedBox2d box_of(const std::vector<Vec2>& points) {
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : points) box.extend(v);
+  return box;
+}
+
+void transform(Piece& piece, const Affine2& f) {
+  for (PieceFace& face : piece.faces) {
+    face.outline = mapped(f, face.outline);
+    face.from_flat = f * face.from_flat;
+  }
+  for (GlueTab& t : piece.tabs) t.outline = mapped(f, t.outline), t.base = mapped(f, t.base);
+  for (FoldLine& l : piece.folds) l.line = mapped(f, l.line);
+  for (GlueMark& g : piece.marks) g.outline = mapped(f, g.outline);
+  for (SlitCut& s : piece.slits) s.line = mapped(f, s.line);
+  for (Segment& s : piece.flap_edges) s = mapped(f, s);
+  for (Polygon2& c : piece.cut) c = mapped(f, c);
+  piece.caption_at = f(piece.caption_at);
+}
+
+std::string caption(const Piece& piece) { return std::to_string(piece.part) + "  " + piece.name; }
+double caption_width(const Piece& piece) { return kCaptionCharMm * static_cast<double>(caption(piece).size()); }
+
+// Moves the piece's box corner to the origin, with its caption above it.
+void settle(Piece& piece) {
+  Eigen::AlignedBox2d box = box_of(points_of(piece));
+  transform(piece, translation(Vec2(-box.min().x(), -box.min().y() + kCaptionMm + 1.5)));
+  piece.caption_at = Vec2(0.0, kCaptionMm);
+  box = box_of(points_of(piece));
+  piece.bounds = Eigen::AlignedBox2d(Vec2::Zero(), Vec2(std::max(box.max().x(), caption_width(piece)), box.max().y()));
+}
+
+
 // How one piece is joined to another.
 struct Joint {
   enum Kind { HingeTab, GlueArea, FlatTab, SlitTab } kind = HingeTab;
@@ -522,14 +569,6 @@ struct Layouter {
     add_slit(piece, {mid + lo * u, mid + hi * u}, slide.id, width, half, fold_edge);
   }
 
-  // Everything of a piece that is paper: faces and tabs.
-  static std::vector<Polygon2> paper_of(const Piece& piece) {
-    std::vector<Polygon2> parts;
-    for (const PieceFace& f : piece.faces) parts.push_back(f.outline);
-    for (const GlueTab& t : piece.tabs) parts.push_back(t.outline);
-    return parts;
-  }
-
   static bool self_overlaps(const Piece& piece) {
     const std::vector<Polygon2> parts = paper_of(piece);
     for (size_t i = 0; i < parts.size(); ++i)
@@ -591,38 +630,6 @@ struct Layouter {
     }
   }
 
-  static std::vector<Vec2> points_of(const Piece& piece) {
-    std::vector<Vec2> points;
-    for (const Polygon2& part : paper_of(piece)) points.insert(points.end(), part.begin(), part.end());
-    return points;
-  }
-
-  static Eigen::AlignedBox2d box_of(const std::vector<Vec2>& points) {
-    Eigen::AlignedBox2d box;
-    for (const Vec2& v : points) box.extend(v);
-    return box;
-  }
-
-  static void transform(Piece& piece, const Affine2& f) {
-    for (PieceFace& face : piece.faces) {
-      face.outline = mapped(f, face.outline);
-      face.from_flat = f * face.from_flat;
-    }
-    for (GlueTab& t : piece.tabs) t.outline = mapped(f, t.outline), t.base = mapped(f, t.base);
-    for (FoldLine& l : piece.folds) l.line = mapped(f, l.line);
-    for (GlueMark& g : piece.marks) g.outline = mapped(f, g.outline);
-    for (SlitCut& s : piece.slits) s.line = mapped(f, s.line);
-    for (Segment& s : piece.flap_edges) s = mapped(f, s);
-    for (Polygon2& c : piece.cut) c = mapped(f, c);
-    piece.caption_at = f(piece.caption_at);
-  }
-
-  double caption_width(const Piece& piece) const {
-    return kCaptionCharMm * static_cast<double>(caption(piece).size());
-  }
-
-  static std::string caption(const Piece& piece) { return std::to_string(piece.part) + "  " + piece.name; }
-
   // Turns the piece to its smallest bounding box that fits (landscape
   // preferred, for shelves), puts its caption above, and moves its box's
   // corner to the origin.
@@ -656,11 +663,7 @@ struct Layouter {
     consider(0.0);
     consider(0.5 * kPi);
     transform(piece, rotation(best_angle));
-    Eigen::AlignedBox2d box = box_of(points_of(piece));
-    transform(piece, translation(Vec2(-box.min().x(), -box.min().y() + kCaptionMm + 1.5)));
-    piece.caption_at = Vec2(0.0, kCaptionMm);
-    box = box_of(points_of(piece));
-    piece.bounds = Eigen::AlignedBox2d(Vec2::Zero(), Vec2(std::max(box.max().x(), caption_width(piece)), box.max().y()));
+    settle(piece);
     if (!fits) {
       const Vec2 size = piece.bounds.sizes();
       throw Error("blueprint: piece " + std::to_string(piece.part) + " (" + piece.name +
@@ -736,30 +739,32 @@ std::vector<BlueprintPage> pack(std::vector<Piece> pieces, const Eigen::AlignedB
   const double width = area.sizes().x(), height = area.sizes().y();
   auto place = [&](Piece& piece, const Shelf& shelf) {
     const Vec2 at(area.min().x() + shelf.x, area.min().y() + shelf.y);
-    const Affine2 move{Eigen::Matrix2d::Identity(), at};
-    for (PieceFace& face : piece.faces) face.outline = mapped(move, face.outline), face.from_flat = move * face.from_flat;
-    for (GlueTab& t : piece.tabs) t.outline = mapped(move, t.outline), t.base = mapped(move, t.base);
-    for (FoldLine& l : piece.folds) l.line = mapped(move, l.line);
-    for (GlueMark& g : piece.marks) g.outline = mapped(move, g.outline);
-    for (SlitCut& s : piece.slits) s.line = mapped(move, s.line);
-    for (Segment& s : piece.flap_edges) s = mapped(move, s);
-    for (Polygon2& c : piece.cut) c = mapped(move, c);
-    piece.caption_at = move(piece.caption_at);
-    piece.bounds = Eigen::AlignedBox2d(move(piece.bounds.min()), move(piece.bounds.max()));
+    transform(piece, translation(at));
+    piece.bounds = Eigen::AlignedBox2d(piece.bounds.min() + at, piece.bounds.max() + at);
     pages[shelf.page].pieces.push_back(piece);
   };
+  auto turned = [](const Piece& piece) {
+    Piece quarter = piece;
+    transform(quarter, rotation(0.5 * kPi));
+    settle(quarter);
+    return quarter;
+  };
   for (Piece& piece : pieces) {
-    const Vec2 size = piece.bounds.sizes();
     bool placed = false;
     for (Shelf& shelf : shelves) {
-      if (shelf.x + size.x() <= width + 1e-9 && size.y() <= shelf.height + 1e-9) {
-        place(piece, shelf);
+      for (const Piece& candidate : {piece, turned(piece)}) {
+        const Vec2 size = candidate.bounds.sizes();
+        if (shelf.x + size.x() > width + 1e-9 || size.y() > shelf.height + 1e-9) continue;
+        Piece fitted = candidate;
+        place(fitted, shelf);
         shelf.x += size.x() + gap;
         placed = true;
         break;
       }
+      if (placed) break;
     }
     if (placed) continue;
+    const Vec2 size = piece.bounds.sizes();
     size_t page = 0;
     while (page < pages.size() && page_used[page] + size.y() > height + 1e-9) ++page;
     if (page == pages.size()) {

@@ -31,6 +31,7 @@ const Colour kValley{0.1, 0.3, 0.85};
 const Colour kGlue{0.82, 0.82, 0.82};
 const Colour kTabFill{0.95, 0.95, 0.95};
 const Colour kGrey{0.45, 0.45, 0.45};
+const Colour kFaint{0.72, 0.72, 0.72};
 
 struct Style {
   Colour stroke = kBlack;
@@ -334,9 +335,16 @@ double label_size(const Polygon2& polygon, double largest) {
   return std::clamp(0.45 * box.sizes().minCoeff(), 1.5, largest);
 }
 
+// The caption above a piece is cut away with the waste; its part number
+// stays on blank faces and on its tabs.
 void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
+  const std::string part = std::to_string(piece.part);
   for (const PieceFace& face : piece.faces) {
-    if (face.texture.empty()) continue;
+    if (face.texture.empty()) {
+      const double size = std::clamp(label_size(face.outline, 8.0), 3.0, 8.0);
+      canvas.text(centre_of(face.outline) + Vec2(0, 0.35 * size), part, size, 0.5, true, kFaint);
+      continue;
+    }
     Affine2 pixel_to_flat;
     const cv::Mat& image = textures.get(face, piece.part, pixel_to_flat);
     canvas.image(image, face.from_flat * pixel_to_flat, face.outline);
@@ -347,7 +355,12 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
     s.fill = kTabFill;
     canvas.path(Layer::Print, tab.outline, true, s);
     const double size = label_size(tab.outline, 3.0);
-    canvas.text(centre_of(tab.outline) + Vec2(0, 0.35 * size), tab.label, size, 0.5, true, kGrey);
+    Eigen::AlignedBox2d box;
+    for (const Vec2& v : tab.outline) box.extend(v);
+    const bool room = box.sizes().minCoeff() >= 6.0;
+    const Vec2 at = centre_of(tab.outline) + Vec2(0, room ? 0.0 : 0.35 * size);
+    canvas.text(at, tab.label, size, 0.5, true, kGrey);
+    if (room) canvas.text(at + Vec2(0, 0.75 * size + 0.4), "piece " + part, 0.65 * size, 0.5, false, kGrey);
   }
   for (const GlueMark& mark : piece.marks) {
     Style s;
