@@ -282,6 +282,7 @@ struct Layouter {
   const Mechanism& m;
   std::vector<std::vector<Pose>> poses;
   std::vector<Joint> joints;
+  std::vector<int> taped;    // hinges too short for a tab
   std::vector<int> part_of;  // patch -> part number
   double tab_angle;
 
@@ -357,9 +358,9 @@ struct Layouter {
       auto area = [](const Joint& j) { return j.mark.empty() ? 0.0 : std::abs(signed_area(j.mark)); };
       Joint& chosen = area(preferred) >= 0.6 * area(other) && area(preferred) > 0 ? preferred : other;
       if (chosen.mark.empty())
-        throw Error("blueprint: no glue tab fits along hinge " + std::to_string(h.id) + " between " + piece_name(a) +
-                    " and " + piece_name(b) + " (the hinge is too short for a tab)");
-      joints.push_back(chosen);
+        taped.push_back(h.id);  // too short for any tab
+      else
+        joints.push_back(chosen);
     }
   }
 
@@ -465,7 +466,11 @@ struct Layouter {
     return busy;
   }
 
-  Piece build_piece(int patch, int fold_edge, bool separate) const {
+  static constexpr int kSingle = -1;  // build_piece: front only (the ground)
+  static constexpr int kApart = -2;   // build_piece: front and reverse side by side, apart
+
+  // `fold_edge`: the patch edge the reverse is mirrored across, or kSingle, or kApart.
+  Piece build_piece(int patch, int fold_edge) const {
     const Patch& p = m.patches[patch];
     Piece piece;
     piece.patch = patch;
@@ -474,26 +479,31 @@ struct Layouter {
     const Affine2 front = flat_to_sheet();
     piece.faces.push_back({1, mapped(front, p.polygon), front, "", Vec2::Zero(), Vec2::Zero()});
     Affine2 back;
-    const size_t n = p.polygon.size();
+    const bool two_sided = fold_edge != kSingle;
     if (fold_edge >= 0) {
-      const Vec2 a = p.polygon[fold_edge], b = p.polygon[(fold_edge + 1) % n];
-      Affine2 mirror = reflection(a, b);
-      if (separate) {
-        // Not foldable in one piece: the reverse stands apart, to be glued on by eye.
-        const Line2 line{a, (b - a).normalized()};
-        const double inside = line.signed_distance(centroid(p.polygon)) >= 0 ? 1.0 : -1.0;
-        double crossing = 0.0;  // how far the patch reaches over the line
-        for (const Vec2& v : p.polygon) crossing = std::max(crossing, -inside * line.signed_distance(v));
-        mirror = translation((2 * crossing + options.gap_mm) * -inside * line.normal()) * mirror;
-      } else {
-        piece.folds.push_back({{front(a), front(b)}, FoldKind::Mountain});
+      const Vec2 a = p.polygon[fold_edge], b = p.polygon[(fold_edge + 1) % p.polygon.size()];
+      back = front * reflection(a, b);
+      piece.folds.push_back({{front(a), front(b)}, FoldKind::Mountain});
+    } else if (fold_edge == kApart) {
+      // No fold fits: the reverse, with its tabs, mirrored across an upright
+      // line clear of the front and its tabs, to be glued on by eye.
+      double patch_reach = -1e300;
+      for (const Vec2& v : p.polygon) patch_reach = std::max(patch_reach, v.x());
+      double front_reach = patch_reach, back_reach = patch_reach;  // rightmost x, with each half's tabs
+      for (const Joint& j : joints) {
+        if (j.carrier != patch || j.kind == Joint::GlueArea) continue;
+        double& reach = j.tab_half > 0 ? front_reach : back_reach;
+        for (const Vec2& v : j.tab) reach = std::max(reach, v.x());
       }
-      back = front * mirror;
+      const double x = 0.5 * (front_reach + back_reach + options.gap_mm);
+      back = front * reflection(Vec2(x, 0), Vec2(x, 1));
+    }
+    if (two_sided) {
       Polygon2 outline = mapped(back, p.polygon);
       std::reverse(outline.begin(), outline.end());
       piece.faces.push_back({-1, outline, back, "", Vec2::Zero(), Vec2::Zero()});
     }
-    auto half = [&](int face) { return face > 0 || fold_edge < 0 ? front : back; };
+    auto half = [&](int face) { return face > 0 || !two_sided ? front : back; };
     for (const Joint& j : joints) {
       if (j.carrier == patch && j.kind != Joint::GlueArea) {
         GlueTab tab;
@@ -509,34 +519,34 @@ struct Layouter {
           piece.flap_edges.push_back(tab.base);
       }
       if (j.carrier == patch && j.kind == Joint::GlueArea)
-        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, fold_edge));
+        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, two_sided));
       if (j.destination == patch) {
-        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, fold_edge));
-        if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, fold_edge);
+        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, two_sided));
+        if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, two_sided);
       }
     }
     for (const Slit& s : m.slits)
-      if (s.patch == patch) add_slide_slit(piece, s, half, fold_edge);
+      if (s.patch == patch) add_slide_slit(piece, s, half, two_sided);
     return piece;
   }
 
   template <typename Half>
   static GlueMark mark(const std::string& label, const Polygon2& region, int face, int from_part, const Half& half,
-                       int fold_edge) {
+                       bool two_sided) {
     GlueMark g;
     g.label = label;
     g.outline = mapped(half(face), region);
     g.from_part = from_part;
-    g.underneath = face < 0 && fold_edge < 0;
+    g.underneath = face < 0 && !two_sided;
     return g;
   }
 
   // A cut through both layers: drawn on both halves, which meet when folded.
   template <typename Half>
   static void add_slit(Piece& piece, const Segment& flat, int slide_patch, double needed, const Half& half,
-                       int fold_edge) {
+                       bool two_sided) {
     for (int face : {1, -1}) {
-      if (face < 0 && fold_edge < 0) break;
+      if (face < 0 && !two_sided) break;
       piece.slits.push_back({mapped(half(face), flat), slide_patch, needed});
     }
   }
@@ -544,7 +554,7 @@ struct Layouter {
   // The design's slit, lengthened to the slide patch's width plus clearance
   // where the patch holding it has room.
   template <typename Half>
-  void add_slide_slit(Piece& piece, const Slit& s, const Half& half, int fold_edge) const {
+  void add_slide_slit(Piece& piece, const Slit& s, const Half& half, bool two_sided) const {
     const Patch& slide = m.patches[s.slide_patch];
     double width = 0.0;
     for (const Hinge& h : m.hinges)
@@ -566,7 +576,7 @@ struct Layouter {
     if (hi - lo < std::max(width, (s.line[1] - s.line[0]).norm()) - 1e-6)
       throw Error("blueprint: the slit for " + piece_name(slide.id) + " (at least " + fmt(width) +
                   " mm) does not fit on " + piece_name(s.patch));
-    add_slit(piece, {mid + lo * u, mid + hi * u}, slide.id, width, half, fold_edge);
+    add_slit(piece, {mid + lo * u, mid + hi * u}, slide.id, width, half, two_sided);
   }
 
   static bool self_overlaps(const Piece& piece) {
@@ -674,13 +684,15 @@ struct Layouter {
     }
   }
 
-  Piece make_piece(int patch, double width, double height) const {
+  // The piece of a patch; its front and reverse as two pieces when even apart
+  // they fit no sheet together.
+  std::vector<Piece> make_pieces(int patch, double width, double height) const {
     const Patch& p = m.patches[patch];
     if (p.role == PatchRole::Ground) {
-      Piece piece = build_piece(patch, -1, false);
+      Piece piece = build_piece(patch, kSingle);
       cut_outline(piece);
       orient(piece, width, height);
-      return piece;
+      return {piece};
     }
     // The fold edge: a free edge with the whole patch on one side of it, so
     // the mirrored reverse lies clear; the most compact valid piece wins.
@@ -688,39 +700,76 @@ struct Layouter {
     const size_t n = p.polygon.size();
     Piece best;
     double best_area = 1e300;
-    for (bool separate : {false, true}) {
-      for (size_t i = 0; i < n; ++i) {
-        const Segment e{p.polygon[i], p.polygon[(i + 1) % n]};
-        if (e.length() < 2.0 || (!separate && side_of(p.polygon, e.a, e.b) == 0)) continue;
-        bool free = true;
-        for (const Segment& s : busy) {
-          double t0 = 0, t1 = 0;
-          free = free && !collinear_overlap(e, s.a, s.b, t0, t1);
-        }
-        if (!free && !separate) continue;
-        Piece piece = build_piece(patch, static_cast<int>(i), separate);
-        if (self_overlaps(piece)) continue;
-        cut_outline(piece);
-        try {
-          orient(piece, width, height);
-        } catch (const Error&) {
-          continue;
-        }
-        const double area = piece.bounds.volume() - 1e-3 * e.length();
-        if (area < best_area) {
-          best_area = area;
-          best = piece;
-        }
+    for (size_t i = 0; i < n; ++i) {
+      const Segment e{p.polygon[i], p.polygon[(i + 1) % n]};
+      if (e.length() < 2.0 || side_of(p.polygon, e.a, e.b) == 0) continue;
+      bool free = true;
+      for (const Segment& s : busy) {
+        double t0 = 0, t1 = 0;
+        free = free && !collinear_overlap(e, s.a, s.b, t0, t1);
       }
-      if (!best.faces.empty()) return best;
+      if (!free) continue;
+      Piece piece = build_piece(patch, static_cast<int>(i));
+      if (self_overlaps(piece)) continue;
+      cut_outline(piece);
+      try {
+        orient(piece, width, height);
+      } catch (const Error&) {
+        continue;
+      }
+      const double area = piece.bounds.volume() - 1e-3 * e.length();
+      if (area < best_area) {
+        best_area = area;
+        best = piece;
+      }
     }
-    // Nothing fits or folds: say why.
-    Piece piece = build_piece(patch, 0, true);
+    if (!best.faces.empty()) return {best};
+    Piece piece = build_piece(patch, kApart);
     if (self_overlaps(piece))
-      throw Error("blueprint: the glue tabs of " + piece_name(patch) + " overlap its own faces");
+      throw Error("blueprint: the glue tabs of " + piece_name(patch) + " overlap each other or its faces");
     cut_outline(piece);
-    orient(piece, width, height);  // throws with the sizes
-    throw Error("blueprint: " + piece_name(patch) + " could not be laid out");
+    try {
+      orient(piece, width, height);
+      return {piece};
+    } catch (const Error&) {
+    }
+    std::vector<Piece> halves = split(piece);
+    for (Piece& half : halves) {
+      cut_outline(half);
+      orient(half, width, height);  // throws with the sizes when even one face does not fit
+    }
+    return halves;
+  }
+
+  // A piece printed apart as two: its front with what hangs on it, and its reverse.
+  static std::vector<Piece> split(const Piece& piece) {
+    auto on_edge = [](const Polygon2& outline, const Segment& s) {
+      for (size_t k = 0; k < outline.size(); ++k) {
+        double t0 = 0, t1 = 0;
+        if (collinear_overlap(s, outline[k], outline[(k + 1) % outline.size()], t0, t1)) return true;
+      }
+      return false;
+    };
+    std::vector<Piece> halves(2);
+    for (int h = 0; h < 2; ++h) {
+      Piece& half = halves[h];
+      const Polygon2& outline = piece.faces[h].outline;
+      half.part = piece.part;
+      half.patch = piece.patch;
+      half.name = piece.name + (h ? " back" : " front");
+      half.faces = {piece.faces[h]};
+      for (const GlueTab& t : piece.tabs)
+        if (on_edge(outline, t.base)) half.tabs.push_back(t);
+      for (const FoldLine& f : piece.folds)
+        if (on_edge(outline, f.line)) half.folds.push_back(f);
+      for (const Segment& e : piece.flap_edges)
+        if (on_edge(outline, e)) half.flap_edges.push_back(e);
+      for (const GlueMark& g : piece.marks)
+        if (overlap_area(g.outline, outline) > kOverlapMm2) half.marks.push_back(g);
+      for (const SlitCut& c : piece.slits)
+        if (contains(outline, 0.5 * (c.line.a + c.line.b))) half.slits.push_back(c);
+    }
+    return halves;
   }
 };
 
@@ -799,6 +848,22 @@ std::vector<std::string> wrap(const std::string& text, size_t width, const std::
 
 const char* face_name(int face) { return face > 0 ? "front" : "back"; }
 
+// The design's painted textures (paths relative to `directory`) onto the piece's faces.
+void attach_textures(Piece& piece, const nlohmann::json& textures, const std::string& directory) {
+  for (const nlohmann::json& t : textures) {
+    if (t["patch"].is_null() || t["patch"].get<int>() != piece.patch) continue;  // null: the page
+    const int face = t["face"].get<std::string>() == "front" ? 1 : -1;
+    for (PieceFace& f : piece.faces) {
+      if (f.face != face) continue;
+      std::filesystem::path path = t["path"].get<std::string>();
+      if (path.is_relative() && !directory.empty()) path = std::filesystem::path(directory) / path;
+      f.texture = path.string();
+      f.texture_origin = Vec2(t["origin"][0].get<double>(), t["origin"][1].get<double>());
+      f.texture_size = Vec2(t["size"][0].get<double>(), t["size"][1].get<double>());
+    }
+  }
+}
+
 }  // namespace
 
 Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options) {
@@ -836,22 +901,11 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
   for (size_t i = 0; i < layouter.joints.size(); ++i) layouter.joints[i].label = "A" + std::to_string(i + 1);
 
   std::vector<Piece> pieces;
-  for (int patch : order) {
-    Piece piece = layouter.make_piece(patch, width, height);
-    for (const nlohmann::json& t : design.textures) {
-      if (!t.contains("patch") || t["patch"].is_null() || t["patch"].get<int>() != patch) continue;
-      const int face = t.value("face", std::string("front")) == "front" ? 1 : -1;
-      for (PieceFace& f : piece.faces) {
-        if (f.face != face) continue;
-        std::filesystem::path path = t["path"].get<std::string>();
-        if (path.is_relative() && !options.texture_directory.empty()) path = std::filesystem::path(options.texture_directory) / path;
-        f.texture = path.string();
-        f.texture_origin = Vec2(t["origin"][0].get<double>(), t["origin"][1].get<double>());
-        f.texture_size = Vec2(t["size"][0].get<double>(), t["size"][1].get<double>());
-      }
+  for (int patch : order)
+    for (Piece& piece : layouter.make_pieces(patch, width, height)) {
+      attach_textures(piece, design.textures, options.texture_directory);
+      pieces.push_back(piece);
     }
-    pieces.push_back(piece);
-  }
   bp.pages = pack(pieces, area, options.gap_mm);
   for (const Patch& p : m.patches)
     if (p.role == PatchRole::Ground) bp.ground_on_page = p.polygon;
@@ -896,6 +950,14 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
     if (dp == 1 && j.mark_face < 0) s += " (underneath piece 1: do this before gluing piece 1 onto the book page)";
     at_part[std::max(cp, dp)].push_back(s);
   }
+  for (int id : layouter.taped) {
+    const Hinge& h = m.hinges[id];
+    const int pa = layouter.part_of[h.patches[0]], pb = layouter.part_of[h.patches[1]];
+    at_part[std::max(pa, pb)].push_back("tape the edges of piece " + std::to_string(std::min(pa, pb)) + " and piece " +
+                                        std::to_string(std::max(pa, pb)) + " together along their hinge (" +
+                                        fmt((h.line[1] - h.line[0]).norm()) + " mm, too short for a glue tab)");
+  }
+  bp.taped_hinges = layouter.taped;
   std::map<int, std::vector<std::string>> slides;
   for (const Slit& s : m.slits)
     slides[std::max(layouter.part_of[s.slide_patch], layouter.part_of[s.patch])].push_back(

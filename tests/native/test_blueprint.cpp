@@ -3,6 +3,7 @@
 // overlaps and everything is inside the margins, on A4 and on Letter.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -16,12 +17,17 @@ namespace {
 struct Case {
   std::string design;
   Paper paper;
+  bool fixture = false;  // tests/fixtures/designs rather than an example
 };
 
+// Every example, and two solved designs that stretch the layout: one with
+// hinges too short for tabs, one with pieces too big to fold in one.
 std::vector<Case> cases() {
   std::vector<Case> out;
-  for (const std::string& name : testing::example_names())
-    for (Paper paper : {Paper::A4, Paper::Letter}) out.push_back({name, paper});
+  for (Paper paper : {Paper::A4, Paper::Letter}) {
+    for (const std::string& name : testing::example_names()) out.push_back({name, paper});
+    for (const char* name : {"blueprint_tiny_hinges", "blueprint_unfoldable"}) out.push_back({name, paper, true});
+  }
   return out;
 }
 
@@ -76,32 +82,50 @@ std::vector<Polygon2> paper_of(const Piece& piece) {
 class BlueprintLayout : public ::testing::TestWithParam<Case> {
  protected:
   void SetUp() override {
-    design = testing::example(GetParam().design);
+    design = GetParam().fixture ? read_design(testing::fixture_path(GetParam().design)) : testing::example(GetParam().design);
     BlueprintOptions options;
     options.paper = GetParam().paper;
     blueprint = layout_blueprint(design, options);
     for (const BlueprintPage& page : blueprint.pages)
       for (const Piece& piece : page.pieces) pieces.push_back(&piece);
   }
-  const Piece& piece_of_patch(int patch) const {
+  // A patch's pieces: one, or its front and its reverse printed as two.
+  std::vector<const Piece*> pieces_of_patch(int patch) const {
+    std::vector<const Piece*> out;
     for (const Piece* p : pieces)
-      if (p->patch == patch) return *p;
-    throw Error("no piece for patch " + std::to_string(patch));
+      if (p->patch == patch) out.push_back(p);
+    return out;
+  }
+  std::vector<const PieceFace*> faces_of_patch(int patch) const {
+    std::vector<const PieceFace*> out;
+    for (const Piece* p : pieces_of_patch(patch))
+      for (const PieceFace& f : p->faces) out.push_back(&f);
+    return out;
   }
   Design design;
   Blueprint blueprint;
   std::vector<const Piece*> pieces;
 };
 
-TEST_P(BlueprintLayout, EveryPatchIsOnePieceWhoseFacesEqualIt) {
-  ASSERT_EQ(pieces.size(), design.mechanism.patches.size());
-  std::set<int> patches, parts;
+TEST_P(BlueprintLayout, EveryPatchIsPrintedOnceWithFacesThatEqualIt) {
+  std::set<int> parts;
+  for (const Patch& patch : design.mechanism.patches) {
+    const std::vector<const Piece*> own = pieces_of_patch(patch.id);
+    ASSERT_FALSE(own.empty());
+    // The ground is glued onto the book page with its back: front only.
+    const std::vector<const PieceFace*> faces = faces_of_patch(patch.id);
+    ASSERT_EQ(faces.size(), patch.role == PatchRole::Ground ? 1u : 2u) << own[0]->name;
+    int sides = 0;
+    for (const PieceFace* f : faces) sides += f->face > 0 ? 1 : 10;
+    EXPECT_EQ(sides, faces.size() == 1 ? 1 : 11) << "front, and reverse, once each";
+    // Two pieces only when the faces are printed apart, one each.
+    EXPECT_TRUE(own.size() == 1 || (own.size() == 2 && own[0]->faces.size() == 1)) << own[0]->name;
+    for (const Piece* piece : own) EXPECT_EQ(piece->part, own[0]->part);
+    parts.insert(own[0]->part);
+  }
+  EXPECT_EQ(parts.size(), design.mechanism.patches.size());
   for (const Piece* piece : pieces) {
     const Patch& patch = design.mechanism.patches[piece->patch];
-    patches.insert(piece->patch);
-    parts.insert(piece->part);
-    // The ground is glued onto the book page with its back: front only.
-    ASSERT_EQ(piece->faces.size(), patch.role == PatchRole::Ground ? 1u : 2u) << piece->name;
     for (const PieceFace& face : piece->faces) {
       EXPECT_TRUE(same_edges(face.outline, patch.polygon, 0.1)) << piece->name << " face " << face.face;
       // Front as seen from the front (no mirror on the sheet, whose y runs down), reverse mirrored.
@@ -112,14 +136,14 @@ TEST_P(BlueprintLayout, EveryPatchIsOnePieceWhoseFacesEqualIt) {
         EXPECT_LT((face.from_flat(patch.polygon[k]) - face.outline[face.face > 0 ? k : patch.polygon.size() - 1 - k]).norm(), 1e-6);
     }
   }
-  EXPECT_EQ(patches.size(), pieces.size());
   EXPECT_EQ(*parts.begin(), 1);
-  EXPECT_EQ(*parts.rbegin(), static_cast<int>(pieces.size()));
+  EXPECT_EQ(*parts.rbegin(), static_cast<int>(parts.size()));
   for (const Piece* piece : pieces)
     EXPECT_EQ(piece->part == 1, design.mechanism.patches[piece->patch].role == PatchRole::Ground) << piece->name;
 }
 
 TEST_P(BlueprintLayout, TwoSidedPiecesFoldOnAMountainLineAlongAnEdge) {
+  int apart = 0;
   for (const Piece* piece : pieces) {
     int mountains = 0;
     for (const FoldLine& fold : piece->folds) {
@@ -137,8 +161,21 @@ TEST_P(BlueprintLayout, TwoSidedPiecesFoldOnAMountainLineAlongAnEdge) {
         EXPECT_TRUE(on_edge) << piece->name;
       }
     }
-    EXPECT_EQ(mountains, piece->faces.size() == 2 ? 1 : 0) << piece->name;
+    if (piece->faces.size() == 1 && design.mechanism.patches[piece->patch].role != PatchRole::Ground) {
+      EXPECT_EQ(mountains, 0);
+      ++apart;  // one face of a patch printed as two pieces
+    } else if (piece->faces.size() == 2 && mountains == 0) {
+      // Printed apart: the halves stand clear of each other.
+      Eigen::AlignedBox2d front, back;
+      for (const Vec2& v : piece->faces[0].outline) front.extend(v);
+      for (const Vec2& v : piece->faces[1].outline) back.extend(v);
+      EXPECT_FALSE(front.intersection(back).sizes().minCoeff() > 0) << piece->name;
+      ++apart;
+    } else {
+      EXPECT_EQ(mountains, piece->faces.size() == 2 ? 1 : 0) << piece->name;
+    }
   }
+  EXPECT_EQ(apart > 0, GetParam().design == "blueprint_unfoldable");
 }
 
 TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
@@ -190,9 +227,17 @@ TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
       EXPECT_EQ(marks, 1) << tab.label;
     }
   }
-  // Every hinge has a tab unless the hinge of the patches its two patches are glued onto makes it.
+  // Every hinge has a tab unless it is too short for one (taped), or the
+  // hinge of the patches its two patches are glued onto makes it.
+  EXPECT_EQ(blueprint.taped_hinges.empty(), GetParam().design != "blueprint_tiny_hinges");
+  for (int id : blueprint.taped_hinges) {
+    EXPECT_EQ(hinges_with_tabs.count(id), 0u);
+    EXPECT_LT((m.hinges[id].line[1] - m.hinges[id].line[0]).norm(), 6.0);
+  }
   for (const Hinge& h : m.hinges) {
-    if (hinges_with_tabs.count(h.id)) continue;
+    if (hinges_with_tabs.count(h.id) ||
+        std::count(blueprint.taped_hinges.begin(), blueprint.taped_hinges.end(), h.id))
+      continue;
     const int ga = m.patches[h.patches[0]].glued_to, gb = m.patches[h.patches[1]].glued_to;
     bool hosts_hinged = false;
     for (const Hinge& other : m.hinges)
@@ -210,20 +255,21 @@ TEST_P(BlueprintLayout, HingeMarksAreOnTheFaceTheHingedPieceOpensTowards) {
       if (tab.hinge < 0) continue;
       const Hinge& h = m.hinges[tab.hinge];
       const int destination = h.patches[0] == carrier->patch ? h.patches[1] : h.patches[0];
-      const Piece& target = piece_of_patch(destination);
-      if (target.faces.size() < 2) continue;
+      const std::vector<const PieceFace*> faces = faces_of_patch(destination);
+      if (faces.size() < 2) continue;
       // Independently of the layout: where the carrier's centre goes at mid-motion.
       const std::vector<Pose> poses = patch_poses(m, 0.5);
       Vec2 centre = Vec2::Zero();
       for (const Vec2& v : m.patches[carrier->patch].polygon) centre += v;
       centre /= static_cast<double>(m.patches[carrier->patch].polygon.size());
       const double z = (poses[destination].inverse() * poses[carrier->patch] * lift(centre)).z();
-      for (const GlueMark& mark : target.marks) {
-        if (mark.label != tab.label) continue;
-        const double on_front = overlap_area(mark.outline, target.faces[0].outline);
-        const double on_back = overlap_area(mark.outline, target.faces[1].outline);
-        EXPECT_EQ(on_front > on_back, z > 0) << tab.label << " on " << target.name;
-      }
+      for (const Piece* target : pieces_of_patch(destination))
+        for (const GlueMark& mark : target->marks) {
+          if (mark.label != tab.label) continue;
+          const double on_front = overlap_area(mark.outline, faces[0]->outline);
+          const double on_back = overlap_area(mark.outline, faces[1]->outline);
+          EXPECT_EQ(on_front > on_back, z > 0) << tab.label << " on " << target->name;
+        }
     }
 }
 
@@ -236,9 +282,10 @@ TEST_P(BlueprintLayout, SlitsAreAtLeastAsLongAsTheirSlidePatchIsWide) {
     for (const Hinge& h : m.hinges)
       if (h.patches[0] == slide.id || h.patches[1] == slide.id) width = (h.line[1] - h.line[0]).norm();
     ASSERT_GT(width, 0.0);
-    const Piece& host = piece_of_patch(slit.patch);
     int cuts = 0;
-    for (const SlitCut& cut : host.slits) {
+    for (const Piece* host_piece : pieces_of_patch(slit.patch))
+    for (const SlitCut& cut : host_piece->slits) {
+      const Piece& host = *host_piece;
       if (cut.slide_patch != slide.id) continue;
       ++cuts;
       EXPECT_GE(cut.line.length(), width) << host.name;
@@ -246,13 +293,13 @@ TEST_P(BlueprintLayout, SlitsAreAtLeastAsLongAsTheirSlidePatchIsWide) {
       bool inside = false;
       for (const PieceFace& face : host.faces) {
         const Affine2 back = inverse(face.from_flat);
-        // On the slit's own line, through both layers.
+        // On the slit's own line, through each layer.
         inside = inside || (distance_to_line(back(cut.line.a), slit.line[0], slit.line[1]) < 1e-6 &&
                             distance_to_line(back(cut.line.b), slit.line[0], slit.line[1]) < 1e-6);
       }
       EXPECT_TRUE(inside) << host.name;
     }
-    EXPECT_EQ(cuts, static_cast<int>(host.faces.size())) << "a slit on each layer of " << host.name;
+    EXPECT_EQ(cuts, static_cast<int>(faces_of_patch(slit.patch).size())) << "a slit on each layer of patch " << slit.patch;
   }
 }
 

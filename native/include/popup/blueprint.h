@@ -21,7 +21,9 @@
 //     tab instead, pushed through a slit in the host for an opposite hinge
 //     linkage, where the child's plane crosses the parent's.
 //   - A hinge between two glued patches whose hosts are hinged together is
-//     made by those hosts: it needs no tab.
+//     made by those hosts: it needs no tab. One too short for any tab is taped.
+//   - A patch whose doubled piece fits no sheet, or that has no free edge to
+//     fold on, is printed with its reverse beside it, apart, to glue on by eye.
 //   - Slide patches pass through slits cut at least as long as the slide
 //     patch is wide, plus clearance at each end.
 // Part numbers follow the gluing order from the ground up.
@@ -137,6 +139,8 @@ struct Blueprint {
   // origin at the page centre, y up).
   double book_width_mm = 0, book_height_mm = 0;
   Polygon2 ground_on_page;
+  // Hinges too short for a glue tab: the assembly pages say to tape them.
+  std::vector<int> taped_hinges;
   // The assembly instructions, already split into printed pages of lines:
   // a title, then (first page only) the book-page diagram, then the lines.
   std::vector<std::vector<std::string>> assembly_pages;
