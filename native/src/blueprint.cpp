@@ -283,6 +283,7 @@ struct Layouter {
   std::vector<std::vector<Pose>> poses;
   std::vector<Joint> joints;
   std::vector<int> taped;    // hinges too short for a tab
+  std::vector<std::pair<int, int>> butted;  // glued patches with no room for a tab, and their hosts
   std::vector<int> part_of;  // patch -> part number
   double tab_angle;
 
@@ -388,13 +389,7 @@ struct Layouter {
       const Vec2 inwards = side_of(host.polygon, j.base.a, j.base.b) * line.normal();
       const int g = p.glued_side >= 0 ? 1 : -1;
       const bool opposite = p.node < 0 || design.tree.nodes[p.node].linkage == LinkageKind::Opposite;
-      if (!opposite) {
-        j.kind = Joint::FlatTab;
-        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, tab_angle);
-        j.mark = j.tab;
-        j.mark_face = g;
-        j.tab_half = g;
-      } else {
+      if (opposite) {
         // Through a slit near the hinge line, glued on the host's other face beyond it.
         j.kind = Joint::SlitTab;
         const double inset = options.slit_inset_mm;
@@ -422,9 +417,17 @@ struct Layouter {
         j.mark_face = -g;
         j.tab_half = -g;
       }
+      if (j.tab.empty()) {  // no opposite linkage, or no room for its slit: a flat tab on the host's face
+        j.kind = Joint::FlatTab;
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, tab_angle);
+        j.mark = j.tab;
+        j.mark_face = g;
+        j.tab_half = g;
+      }
       if (j.tab.empty())
-        throw Error("blueprint: no glue tab fits where " + piece_name(p.id) + " joins " + piece_name(host.id));
-      joints.push_back(j);
+        butted.push_back({p.id, host.id});  // no room for any tab: taped edge to edge
+      else
+        joints.push_back(j);
     }
   }
 
@@ -956,6 +959,13 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
     at_part[std::max(pa, pb)].push_back("tape the edges of piece " + std::to_string(std::min(pa, pb)) + " and piece " +
                                         std::to_string(std::max(pa, pb)) + " together along their hinge (" +
                                         fmt((h.line[1] - h.line[0]).norm()) + " mm, too short for a glue tab)");
+  }
+  for (const auto& [patch, host] : layouter.butted) {
+    const int pa = layouter.part_of[patch], pb = layouter.part_of[host];
+    at_part[std::max(pa, pb)].push_back(
+        pb == 1 ? "glue piece " + std::to_string(pa) + " flat onto the book page, its edge against the edge of piece 1"
+                : "tape piece " + std::to_string(pa) + " to piece " + std::to_string(pb) +
+                      " edge to edge, flat (no room for a glue tab)");
   }
   bp.taped_hinges = layouter.taped;
   std::map<int, std::vector<std::string>> slides;

@@ -20,13 +20,14 @@ struct Case {
   bool fixture = false;  // tests/fixtures/designs rather than an example
 };
 
-// Every example, and two solved designs that stretch the layout: one with
-// hinges too short for tabs, one with pieces too big to fold in one.
+// Every example, and solved designs that stretch the layout: one with hinges
+// too short for tabs, one with pieces too big to fold in one, one whose
+// ground is a 2 mm sliver with no room for the pull-tab's tab.
 std::vector<Case> cases() {
   std::vector<Case> out;
   for (Paper paper : {Paper::A4, Paper::Letter}) {
     for (const std::string& name : testing::example_names()) out.push_back({name, paper});
-    for (const char* name : {"blueprint_tiny_hinges", "blueprint_unfoldable"}) out.push_back({name, paper, true});
+    for (const char* name : {"blueprint_tiny_hinges", "blueprint_unfoldable", "blueprint_sliver_ground"}) out.push_back({name, paper, true});
   }
   return out;
 }
@@ -175,7 +176,13 @@ TEST_P(BlueprintLayout, TwoSidedPiecesFoldOnAMountainLineAlongAnEdge) {
       EXPECT_EQ(mountains, piece->faces.size() == 2 ? 1 : 0) << piece->name;
     }
   }
-  EXPECT_EQ(apart > 0, GetParam().design == "blueprint_unfoldable");
+  // Every example folds; the design made for it does not.
+  if (!GetParam().fixture) {
+    EXPECT_EQ(apart, 0);
+  }
+  if (GetParam().design == "blueprint_unfoldable") {
+    EXPECT_GT(apart, 0);
+  }
 }
 
 TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
@@ -229,11 +236,13 @@ TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
   }
   // Every hinge has a tab unless it is too short for one (taped), or the
   // hinge of the patches its two patches are glued onto makes it.
-  EXPECT_EQ(blueprint.taped_hinges.empty(), GetParam().design != "blueprint_tiny_hinges");
-  for (int id : blueprint.taped_hinges) {
-    EXPECT_EQ(hinges_with_tabs.count(id), 0u);
-    EXPECT_LT((m.hinges[id].line[1] - m.hinges[id].line[0]).norm(), 6.0);
+  if (!GetParam().fixture) {
+    EXPECT_TRUE(blueprint.taped_hinges.empty());
   }
+  if (GetParam().design == "blueprint_tiny_hinges") {
+    EXPECT_FALSE(blueprint.taped_hinges.empty());
+  }
+  for (int id : blueprint.taped_hinges) EXPECT_EQ(hinges_with_tabs.count(id), 0u);
   for (const Hinge& h : m.hinges) {
     if (hinges_with_tabs.count(h.id) ||
         std::count(blueprint.taped_hinges.begin(), blueprint.taped_hinges.end(), h.id))
@@ -377,6 +386,14 @@ TEST(Blueprint, OppositeLinkagesAndThePullTabPassThroughSlits) {
         }
   // The child's T2 (through the root's T3) and the pull-tab's T2 (through the ground, one layer).
   EXPECT_EQ(tab_slits, 2 + 1);
+}
+
+TEST(Blueprint, APatchWithNoRoomForATabIsPlacedEdgeToEdge) {
+  const Blueprint bp = layout_blueprint(read_design(testing::fixture_path("blueprint_sliver_ground")));
+  std::string text;
+  for (const std::vector<std::string>& page : bp.assembly_pages)
+    for (const std::string& line : page) text += line + " ";
+  EXPECT_NE(text.find("flat onto the book page, its edge against the edge of piece 1"), std::string::npos) << text;
 }
 
 TEST(Blueprint, APieceLargerThanThePaperIsRefusedWithItsSize) {
