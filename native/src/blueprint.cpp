@@ -237,7 +237,11 @@ void transform(Piece& piece, const Affine2& f) {
     face.outline = mapped(f, face.outline);
     face.from_flat = f * face.from_flat;
   }
-  for (GlueTab& t : piece.tabs) t.outline = mapped(f, t.outline), t.base = mapped(f, t.base);
+  for (GlueTab& t : piece.tabs) {
+    t.outline = mapped(f, t.outline);
+    t.base = mapped(f, t.base);
+    t.from_destination = f * t.from_destination;
+  }
   for (FoldLine& l : piece.folds) l.line = mapped(f, l.line);
   for (GlueMark& g : piece.marks) g.outline = mapped(f, g.outline);
   for (SlitCut& s : piece.slits) s.line = mapped(f, s.line);
@@ -269,6 +273,7 @@ struct Joint {
   Polygon2 tab;          // flat layout, the carrier's frame: the tab as printed, base first
   int tab_half = 1;      // the carrier half it hangs on: +1 front, -1 reverse
   Polygon2 mark;         // flat layout: where it is glued on the destination
+  Affine2 mark_to_tab;   // the mark onto the tab as printed (a reflection when it folds over)
   int mark_face = 1;
   int carrier_face = 1;  // GlueArea: the carrier's face glued over the same area
   Segment slit;          // SlitTab: on the destination
@@ -342,7 +347,8 @@ struct Layouter {
     }
     if (j.mark.empty()) return {};
     const bool folded = side_of(j.mark, h.line[0], h.line[1]) == carrier_side;
-    j.tab = folded ? mapped(reflection(h.line[0], h.line[1]), j.mark) : j.mark;
+    if (folded) j.mark_to_tab = reflection(h.line[0], h.line[1]);
+    j.tab = mapped(j.mark_to_tab, j.mark);
     // The tab's blank side must meet the glue: folding it over flips it.
     j.tab_half = folded ? -j.mark_face : j.mark_face;
     return j;
@@ -515,6 +521,10 @@ struct Layouter {
         tab.base = {tab.outline[0], tab.outline[1]};  // a trapezoid's first edge stands on the piece
         tab.hinge = j.hinge;
         tab.destination_part = part_of[j.destination];
+        tab.destination_patch = j.destination;
+        tab.destination_face = j.mark_face;
+        tab.covers_face = j.kind != Joint::SlitTab;
+        tab.from_destination = half(j.tab_half) * j.mark_to_tab;
         piece.tabs.push_back(tab);
         if (j.kind == Joint::HingeTab)
           piece.folds.push_back({tab.base, FoldKind::Valley});
@@ -851,19 +861,22 @@ std::vector<std::string> wrap(const std::string& text, size_t width, const std::
 
 const char* face_name(int face) { return face > 0 ? "front" : "back"; }
 
-// The design's painted textures (paths relative to `directory`) onto the piece's faces.
+// The design's painted textures (paths relative to `directory`) onto the
+// piece's faces, and onto its tabs those of the faces they cover.
 void attach_textures(Piece& piece, const nlohmann::json& textures, const std::string& directory) {
   for (const nlohmann::json& t : textures) {
-    if (t["patch"].is_null() || t["patch"].get<int>() != piece.patch) continue;  // null: the page
+    if (t["patch"].is_null()) continue;  // the page
+    const int patch = t["patch"].get<int>();
     const int face = t["face"].get<std::string>() == "front" ? 1 : -1;
-    for (PieceFace& f : piece.faces) {
-      if (f.face != face) continue;
-      std::filesystem::path path = t["path"].get<std::string>();
-      if (path.is_relative() && !directory.empty()) path = std::filesystem::path(directory) / path;
-      f.texture = path.string();
-      f.texture_origin = Vec2(t["origin"][0].get<double>(), t["origin"][1].get<double>());
-      f.texture_size = Vec2(t["size"][0].get<double>(), t["size"][1].get<double>());
-    }
+    std::filesystem::path path = t["path"].get<std::string>();
+    if (path.is_relative() && !directory.empty()) path = std::filesystem::path(directory) / path;
+    const Vec2 origin(t["origin"][0].get<double>(), t["origin"][1].get<double>());
+    const Vec2 size(t["size"][0].get<double>(), t["size"][1].get<double>());
+    for (PieceFace& f : piece.faces)
+      if (patch == piece.patch && f.face == face) f.texture = path.string(), f.texture_origin = origin, f.texture_size = size;
+    for (GlueTab& tab : piece.tabs)
+      if (tab.covers_face && patch == tab.destination_patch && face == tab.destination_face)
+        tab.texture = path.string(), tab.texture_origin = origin, tab.texture_size = size;
   }
 }
 

@@ -282,7 +282,8 @@ class Textures {
  public:
   explicit Textures(int dpi) : dpi_(dpi) {}
   // The image and the map from its pixels to the flat layout.
-  const cv::Mat& get(const PieceFace& face, int part, Affine2& pixel_to_flat) {
+  template <typename Textured>
+  const cv::Mat& get(const Textured& face, int part, Affine2& pixel_to_flat) {
     auto it = images_.find(face.texture);
     if (it == images_.end()) {
       cv::Mat image = cv::imread(face.texture, cv::IMREAD_UNCHANGED);
@@ -354,6 +355,11 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
     s.filled = true;
     s.fill = kTabFill;
     canvas.path(Layer::Print, tab.outline, true, s);
+    if (!tab.texture.empty()) {
+      Affine2 pixel_to_flat;
+      const cv::Mat& image = textures.get(tab, piece.part, pixel_to_flat);
+      canvas.image(image, tab.from_destination * pixel_to_flat, tab.outline);
+    }
     const double size = label_size(tab.outline, 3.0);
     Eigen::AlignedBox2d box;
     for (const Vec2& v : tab.outline) box.extend(v);

@@ -422,25 +422,45 @@ TEST(Blueprint, BadOptionsAreRefused) {
             std::string::npos);
 }
 
-TEST(Blueprint, TexturesResolveBesideTheDesign) {
-  Design design = testing::example("pm_root");
-  design.textures = nlohmann::json::array(
-      {{{"patch", 1}, {"face", "back"}, {"path", "t/p1_back.png"}, {"origin", {-50, -10}}, {"size", {100, 30}}}});
+TEST(Blueprint, TexturesResolveBesideTheDesignAndTabsShowTheFaceTheyCover) {
+  Design design = testing::example("pm_on_pm_opposite");
+  for (const Patch& p : design.mechanism.patches)
+    for (const char* face : {"front", "back"})
+      design.textures.push_back({{"patch", p.id},
+                                 {"face", face},
+                                 {"path", "t/" + std::to_string(p.id) + face + ".png"},
+                                 {"origin", {-100, 100}},
+                                 {"size", {200, 200}}});
   BlueprintOptions options;
   options.texture_directory = "designs";
   const Blueprint bp = layout_blueprint(design, options);
-  int found = 0;
+  int tabs = 0, through_slits = 0;
   for (const BlueprintPage& page : bp.pages)
-    for (const Piece& piece : page.pieces)
-      for (const PieceFace& face : piece.faces)
-        if (!face.texture.empty()) {
-          ++found;
-          EXPECT_EQ(piece.patch, 1);
-          EXPECT_EQ(face.face, -1);
-          EXPECT_EQ(face.texture, "designs/t/p1_back.png");
-          EXPECT_EQ(face.texture_size, Vec2(100, 30));
+    for (const Piece& piece : page.pieces) {
+      for (const PieceFace& face : piece.faces) {
+        EXPECT_EQ(face.texture, "designs/t/" + std::to_string(piece.patch) + (face.face > 0 ? "front" : "back") + ".png");
+        EXPECT_EQ(face.texture_size, Vec2(200, 200));
+      }
+      for (const GlueTab& tab : piece.tabs) {
+        if (!tab.covers_face) {
+          ++through_slits;
+          EXPECT_TRUE(tab.texture.empty());
+          continue;
         }
-  EXPECT_EQ(found, 1);
+        ++tabs;
+        EXPECT_EQ(tab.texture, "designs/t/" + std::to_string(tab.destination_patch) +
+                                   (tab.destination_face > 0 ? "front" : "back") + ".png");
+        // Mapped back, the tab lies on the patch it is glued on.
+        Polygon2 on_destination;
+        const Eigen::Matrix2d inverse = tab.from_destination.linear.inverse();
+        for (const Vec2& v : tab.outline) on_destination.push_back(inverse * (v - tab.from_destination.offset));
+        EXPECT_NEAR(overlap_area(on_destination, design.mechanism.patches[tab.destination_patch].polygon),
+                    std::abs(signed_area(tab.outline)), 1e-6)
+            << piece.name << " " << tab.label;
+      }
+    }
+  EXPECT_EQ(through_slits, 2);  // the child's T2 and the pull-tab's
+  EXPECT_EQ(tabs, 10);  // twelve hinges, two made by their hosts
 }
 
 }  // namespace

@@ -95,6 +95,14 @@ struct GlueTab {
   Segment base;
   int hinge = -1;        // the hinge it makes; -1 for a flat tab joining a glued patch
   int destination_part = 0;
+  // Glued in place, the tab shows over a face of the patch it is glued on:
+  // that face's painted texture, printed on it, hides it (none for a tab
+  // through a slit). `from_destination` maps that patch's flat layout here.
+  int destination_patch = -1, destination_face = 1;
+  bool covers_face = false;
+  Affine2 from_destination;
+  std::string texture;
+  Vec2 texture_origin = Vec2::Zero(), texture_size = Vec2::Zero();
 };
 
 // Where something is glued onto this piece.
