@@ -87,56 +87,47 @@ double EnergyModel::boundary_distance(int state, const Vec2& p) const {
   return k < 0 ? 1e300 : boundary_distance_[state][k];
 }
 
-EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
-  EnergyTerms terms;
+bool EnergyModel::flat_layouts(const Mechanism& m, FlatLayout layouts[2], double& cell_area, EnergyTerms& terms) const {
+  auto invalid = [&] {
+    terms.valid = false;
+    terms.E = kInvalidEnergy;
+    return false;
+  };
   double total_area = 0.0;
   for (const Patch& patch : m.patches)
     if (is_picture(patch)) total_area += std::abs(signed_area(patch.polygon));
-  if (total_area <= 0) {
-    terms.valid = false;
-    terms.E = kInvalidEnergy;
-    return terms;
-  }
-  const double cell = options_.raster_mm * options_.raster_mm / total_area;
-  const std::vector<Pose> end_poses = body_poses(m, 1.0);
-
-  FlatLayout layouts[2] = {flat_layout(m, FlatState::Untransformed), flat_layout(m, FlatState::Transformed)};
+  if (total_area <= 0) return invalid();
+  cell_area = options_.raster_mm * options_.raster_mm / total_area;
+  layouts[0] = flat_layout(m, FlatState::Untransformed);
+  layouts[1] = flat_layout(m, FlatState::Transformed);
   // The tab is not part of the picture: leave it out of both states. The
   // rest must stay within the frame of the pictures.
-  for (FlatLayout& layout : layouts)
+  for (int st = 0; st < 2; ++st)
     for (size_t i = 0; i < m.patches.size(); ++i) {
       if (!is_picture(m.patches[i])) {
-        layout.polygons[i].clear();
+        layouts[st].polygons[i].clear();
         continue;
       }
-      for (const Vec2& v : layout.polygons[i])
-        if (v.x() < bounds_[0] || v.y() < bounds_[1] || v.x() > bounds_[2] || v.y() > bounds_[3]) {
-          terms.valid = false;
-          terms.E = kInvalidEnergy;
-          return terms;
-        }
+      for (const Vec2& v : layouts[st].polygons[i])
+        if (v.x() < bounds_[0] || v.y() < bounds_[1] || v.x() > bounds_[2] || v.y() > bounds_[3]) return invalid();
     }
-  VisibilityRaster rasters[2] = {visibility(layouts[0], options_.raster_mm, bounds_),
-                                 visibility(layouts[1], options_.raster_mm, bounds_)};
+  return true;
+}
 
-  double ea = 0.0;
+AreaCounts area_counts(const Mechanism& m, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
+                       const std::vector<unsigned char> masks[2]) {
+  AreaCounts counts;
   for (int st = 0; st < 2; ++st) {
-    long redundant = 0, unrepresented = 0;
-    const std::vector<unsigned char>& mask = masks_[st];
+    const std::vector<unsigned char>& mask = masks[st];
     for (size_t k = 0; k < mask.size(); ++k) {
       const bool covered = rasters[st].patch[k] >= 0;
-      redundant += covered && !mask[k];
-      unrepresented += !covered && mask[k];
+      counts.redundant[st] += covered && !mask[k];
+      counts.unrepresented[st] += !covered && mask[k];
     }
-    terms.redundant[st] = static_cast<double>(redundant) * cell;
-    terms.unrepresented[st] = static_cast<double>(unrepresented) * cell;
-    ea += options_.redundant_weight * terms.redundant[st] + (1.0 - options_.redundant_weight) * terms.unrepresented[st];
   }
-  terms.Ea = ea;
-
   // Flip term: material points visible at t = 0 (front up) whose patch ends
   // front up again and which are still visible there.
-  long same_side = 0;
+  const std::vector<Pose> end_poses = body_poses(m, 1.0);
   const VisibilityRaster& first = rasters[0];
   const VisibilityRaster& last = rasters[1];
   for (int y = 0; y < first.height; ++y)
@@ -146,33 +137,71 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
       const Vec3 q = end_poses[m.patches[p].body] * lift(first.pixel_centre(x, y));
       const int col = static_cast<int>(std::floor((q.x() - last.origin_mm.x()) / last.mm_per_px));
       const int row = static_cast<int>(std::floor((last.origin_mm.y() - q.y()) / last.mm_per_px));
-      if (col >= 0 && col < last.width && row >= 0 && row < last.height && last.at(col, row) == p) ++same_side;
+      if (col >= 0 && col < last.width && row >= 0 && row < last.height && last.at(col, row) == p) ++counts.same_side;
     }
-  terms.Ef = static_cast<double>(same_side) * cell;
-  const double ls = options_.shape_weight;
-  terms.E = ls * ea + (1.0 - ls) * terms.Ef;
-  if (terms.E >= give_up_at) {
-    terms.complete = false;
-    return terms;
-  }
+  return counts;
+}
 
+void EnergyModel::add_area_terms(const AreaCounts& counts, double cell_area, EnergyTerms& terms) const {
+  double ea = 0.0;
+  for (int st = 0; st < 2; ++st) {
+    terms.redundant[st] = static_cast<double>(counts.redundant[st]) * cell_area;
+    terms.unrepresented[st] = static_cast<double>(counts.unrepresented[st]) * cell_area;
+    ea += options_.redundant_weight * terms.redundant[st] + (1.0 - options_.redundant_weight) * terms.unrepresented[st];
+  }
+  terms.Ea = ea;
+  terms.Ef = static_cast<double>(counts.same_side) * cell_area;
+  const double ls = options_.shape_weight;
+  terms.E = ls * (terms.Ec + ea) + (1.0 - ls) * terms.Ef;
+}
+
+std::optional<ShapeDescriptor> EnergyModel::describe_covered(const VisibilityRaster& raster) const {
   // An outline too thin to describe (a sliver of a few cells) matches nothing.
+  const Polygon2 outline = covered_outline(raster);
+  if (outline.size() < 3) return std::nullopt;
+  try {
+    return describe_shape(outline, options_.shape_context);
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+}
+
+void EnergyModel::set_shape_term(double ec, EnergyTerms& terms) const {
+  terms.Ec = ec;
+  const double ls = options_.shape_weight;
+  terms.E = ls * (ec + terms.Ea) + (1.0 - ls) * terms.Ef;
+}
+
+void EnergyModel::add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms) const {
   double ec = 0.0;
   for (int st = 0; st < 2; ++st) {
-    const Polygon2 outline = covered_outline(rasters[st]);
+    const std::optional<ShapeDescriptor> covered = describe_covered(rasters[st]);
     try {
-      ec += outline.size() < 3 ? 1.0 : shape_context_cost(describe_shape(outline, options_.shape_context), outlines_[st]);
+      ec += covered ? shape_context_cost(*covered, outlines_[st]) : 1.0;
     } catch (const Error&) {
       ec += 1.0;
     }
   }
-  terms.Ec = ec;
-  terms.E = ls * (ec + ea) + (1.0 - ls) * terms.Ef;
-  if (terms.E >= give_up_at) {
-    terms.complete = false;
-    return terms;
-  }
+  set_shape_term(ec, terms);
+}
 
+bool EnergyModel::give_up(EnergyTerms& terms, double give_up_at) {
+  if (terms.E < give_up_at) return false;
+  terms.complete = false;
+  return true;
+}
+
+EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
+  EnergyTerms terms;
+  FlatLayout layouts[2];
+  double cell_area = 0.0;
+  if (!flat_layouts(m, layouts, cell_area, terms)) return terms;
+  const VisibilityRaster rasters[2] = {visibility(layouts[0], options_.raster_mm, bounds_),
+                                       visibility(layouts[1], options_.raster_mm, bounds_)};
+  add_area_terms(area_counts(m, layouts, rasters, masks_), cell_area, terms);
+  if (give_up(terms, give_up_at)) return terms;
+  add_shape_term(rasters, terms);
+  if (give_up(terms, give_up_at)) return terms;
   terms.collision_free = true;
   if (options_.check_collisions) {
     CollisionOptions collision = options_.collision;

@@ -164,13 +164,20 @@ double max_displacement(const std::vector<Vec3>& a, const std::vector<Vec3>& b) 
 }  // namespace
 
 std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options,
-                                     double* largest_step_mm) {
+                                     double* largest_step_mm, std::vector<std::vector<Pose>>* poses) {
   const int n = std::max(2, options.min_samples);
   std::vector<double> ts(static_cast<size_t>(n));
   std::vector<std::vector<Vec3>> positions(ts.size());
+  std::vector<std::vector<Pose>> bodies(poses ? ts.size() : 0);
+  auto pose_at = [&](double t, std::vector<Pose>* keep) {
+    std::vector<Pose> b = body_poses(mechanism, t);
+    std::vector<Vec3> p = posed_vertices(mechanism, b);
+    if (keep) *keep = std::move(b);
+    return p;
+  };
   for (int i = 0; i < n; ++i) {
     ts[i] = static_cast<double>(i) / (n - 1);
-    positions[i] = posed_vertices(mechanism, body_poses(mechanism, ts[i]));
+    positions[i] = pose_at(ts[i], poses ? &bodies[i] : nullptr);
   }
   // Halve every interval in which some vertex moves too far, until none does.
   bool refined = true;
@@ -178,25 +185,31 @@ std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOpt
     refined = false;
     std::vector<double> next_t{ts.front()};
     std::vector<std::vector<Vec3>> next_positions{positions.front()};
+    std::vector<std::vector<Pose>> next_bodies;
+    if (poses) next_bodies.push_back(bodies.front());
     for (size_t i = 0; i + 1 < ts.size(); ++i) {
       if (max_displacement(positions[i], positions[i + 1]) > options.max_step_mm &&
           static_cast<int>(ts.size() + next_t.size()) < 2 * options.max_samples) {
         const double mid = 0.5 * (ts[i] + ts[i + 1]);
         next_t.push_back(mid);
-        next_positions.push_back(posed_vertices(mechanism, body_poses(mechanism, mid)));
+        if (poses) next_bodies.emplace_back();
+        next_positions.push_back(pose_at(mid, poses ? &next_bodies.back() : nullptr));
         refined = true;
       }
       next_t.push_back(ts[i + 1]);
       next_positions.push_back(positions[i + 1]);
+      if (poses) next_bodies.push_back(bodies[i + 1]);
     }
     ts.swap(next_t);
     positions.swap(next_positions);
+    bodies.swap(next_bodies);
   }
   if (largest_step_mm) {
     *largest_step_mm = 0.0;
     for (size_t i = 0; i + 1 < ts.size(); ++i)
       *largest_step_mm = std::max(*largest_step_mm, max_displacement(positions[i], positions[i + 1]));
   }
+  if (poses) poses->swap(bodies);
   return ts;
 }
 

@@ -5,10 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -216,18 +213,9 @@ void check_options(const PatternOptions& o) {
 
 }  // namespace
 
-Pattern load_pattern(const std::string& path, const PatternOptions& options) {
+Pattern analyse_picture(const cv::Mat& decoded, const std::string& path, const PatternOptions& options) {
   check_options(options);
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw Error("cannot read picture " + quoted(path) + ": no such file");
-  if (fs::is_directory(path, ec)) throw Error(quoted(path) + " is a folder, not a picture");
-  if (!std::ifstream(path, std::ios::binary))
-    throw Error("cannot read picture " + quoted(path) + ": it cannot be opened (permissions?)");
-
-  const cv::Mat decoded = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (decoded.empty())
-    throw Error(quoted(path) + " is not a picture OpenCV can read (PNG, JPEG, TIFF, WebP, ...)");
+  if (decoded.empty()) throw Error(quoted(path) + " is an empty picture");
   if (std::max(decoded.cols, decoded.rows) > options.max_side_px) {
     std::ostringstream message;
     message << quoted(path) << " is " << decoded.cols << " x " << decoded.rows

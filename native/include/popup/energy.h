@@ -18,6 +18,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "popup/collision.h"
@@ -58,6 +59,17 @@ struct EnergyTerms {
   double unrepresented[2] = {0.0, 0.0};
 };
 
+// What the area and flip terms count on the two rasters: per state the
+// pixels covered outside the pattern and the pattern's pixels left bare, and
+// the pixels that show the same side of one patch in both states.
+struct AreaCounts {
+  long redundant[2] = {0, 0};
+  long unrepresented[2] = {0, 0};
+  long same_side = 0;
+};
+AreaCounts area_counts(const Mechanism& mechanism, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
+                       const std::vector<unsigned char> masks[2]);
+
 // The two patterns as the energy sees them: masks on the evaluation grid and
 // outline descriptors, computed once per solve and shared by every
 // evaluation (read-only, so safe across threads).
@@ -69,6 +81,24 @@ class EnergyModel {
   // shape context, then collisions; evaluation stops as soon as the energy
   // is known to be at least `give_up_at`.
   EnergyTerms evaluate(const Mechanism& mechanism, double give_up_at = 1e300) const;
+
+  // The stages of evaluate, for an evaluator that makes the rasters and
+  // checks collisions elsewhere (gpu_evaluation.h).
+  // The flat layouts (the tab left out) and the area of a raster cell as a
+  // fraction of the picture's paper; false, with `terms` saying so, for an
+  // invalid design.
+  bool flat_layouts(const Mechanism& mechanism, FlatLayout layouts[2], double& cell_area, EnergyTerms& terms) const;
+  // Ea and Ef from the pixel counts of the two rasters.
+  void add_area_terms(const AreaCounts& counts, double cell_area, EnergyTerms& terms) const;
+  // Ec from the two rasters (only what they cover matters): per state the
+  // descriptor of the covered outline (none when it is too thin to describe,
+  // which costs 1) matched against the pattern's.
+  void add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms) const;
+  std::optional<ShapeDescriptor> describe_covered(const VisibilityRaster& raster) const;
+  const ShapeDescriptor& pattern_descriptor(int state) const { return outlines_[state]; }
+  void set_shape_term(double ec, EnergyTerms& terms) const;
+  // True (and `terms` marked incomplete) when E has reached `give_up_at`.
+  static bool give_up(EnergyTerms& terms, double give_up_at);
   const EnergyOptions& options() const { return options_; }
   // The frame and grid: [xmin, ymin, xmax, ymax] on the page.
   const Eigen::Vector4d& grid_bounds() const { return bounds_; }

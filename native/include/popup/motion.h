@@ -30,9 +30,11 @@ Motion sample_motion(const Mechanism& mechanism, const MotionOptions& options = 
 // State parameters 0 = t0 < ... < tn = 1, uniform at first and refined where
 // some vertex would move more than max_step_mm between neighbours.
 // `largest_step_mm`, when given, receives the largest vertex step left
-// between neighbours (above max_step_mm only when max_samples cut it short).
+// between neighbours (above max_step_mm only when max_samples cut it short);
+// `poses`, when given, the body poses at every sample.
 std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options,
-                                     double* largest_step_mm = nullptr);
+                                     double* largest_step_mm = nullptr,
+                                     std::vector<std::vector<Pose>>* poses = nullptr);
 
 }  // namespace popup
 

@@ -83,6 +83,9 @@ struct Pattern {
 // missing file, not an image, too large, no transparency and no uniform
 // background, no shape, a shape too small.
 Pattern load_pattern(const std::string& path, const PatternOptions& options = {});
+// The same for a picture already decoded (any depth and channel count
+// imread gives), `name` standing for its path in the messages.
+Pattern analyse_picture(const cv::Mat& picture, const std::string& name, const PatternOptions& options = {});
 
 struct PageOptions {
   double width_mm = 210.0;
