@@ -10,6 +10,23 @@ endif()
 
 option(POPUP_BUILD_TESTS "Build the C++ unit tests" ON)
 option(POPUP_BUILD_PYTHON "Build the Python module for Blender" ON)
+option(POPUP_CUDA "Evaluate the search on an NVIDIA GPU as well (needs the CUDA toolkit)" OFF)
+
+if(POPUP_CUDA)
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(NOT CMAKE_CUDA_COMPILER)
+    message(FATAL_ERROR "POPUP_CUDA=ON needs the CUDA compiler (nvcc), and CMake found none. "
+      "Install the CUDA toolkit and put nvcc on PATH (or pass -DCMAKE_CUDA_COMPILER=/path/to/nvcc), "
+      "or configure with -DPOPUP_CUDA=OFF for the CPU-only build.")
+  endif()
+  if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+    set(CMAKE_CUDA_ARCHITECTURES 90)  # Hopper (H100); override for other cards
+  endif()
+  enable_language(CUDA)
+  find_package(CUDAToolkit REQUIRED)
+  message(STATUS "popup-book: GPU evaluation on, CUDA ${CUDAToolkit_VERSION}, architectures ${CMAKE_CUDA_ARCHITECTURES}")
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs shape)
@@ -23,12 +40,30 @@ add_library(popup_core STATIC ${POPUP_SOURCES})
 target_include_directories(popup_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
 target_include_directories(popup_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
-target_compile_options(popup_core PRIVATE ${POPUP_WARNINGS})
+target_compile_options(popup_core PRIVATE "$<$<COMPILE_LANGUAGE:CXX>:${POPUP_WARNINGS}>")
+if(POPUP_CUDA)
+  target_sources(popup_core PRIVATE native/cuda/gpu_evaluation.cpp native/cuda/kernels.cu)
+  target_compile_definitions(popup_core PRIVATE POPUP_WITH_CUDA)
+  # No fused multiply-adds: the kernels round as the CPU code they stand for.
+  target_compile_options(popup_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>)
+  # The static runtime: the programs need only the driver's libcuda.
+  target_link_libraries(popup_core PUBLIC CUDA::cudart_static)
+endif()
 
 add_executable(popup-book native/cli/main.cpp)
 target_link_libraries(popup-book PRIVATE popup_core)
 target_compile_options(popup-book PRIVATE ${POPUP_WARNINGS})
 set_target_properties(popup-book PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(POPUP_CUDA)
+  # GPU against CPU on one machine; reads pictures decoded already, so it
+  # needs no image codecs where it runs.
+  add_executable(popup-gpu-bench native/cuda/bench.cpp)
+  target_link_libraries(popup-gpu-bench PRIVATE popup_core)
+  target_link_options(popup-gpu-bench PRIVATE -Wl,--as-needed)
+  target_compile_options(popup-gpu-bench PRIVATE ${POPUP_WARNINGS})
+  set_target_properties(popup-gpu-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()
 
 if(POPUP_BUILD_PYTHON)
   # The module must match the interpreter Blender runs (see scripts/blender-python).
@@ -54,6 +89,8 @@ if(POPUP_BUILD_TESTS)
   # opencv_shape only for a test that compares our shape context with OpenCV's.
   target_link_libraries(popup_tests PRIVATE popup_core opencv_shape GTest::gtest GTest::gtest_main)
   target_compile_options(popup_tests PRIVATE ${POPUP_WARNINGS})
+  # native/cuda: the GPU-against-CPU comparison (plain C++) its test shares with popup-gpu-bench.
+  target_include_directories(popup_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/cuda)
   target_compile_definitions(popup_tests PRIVATE
     POPUP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)

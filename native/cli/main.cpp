@@ -67,6 +67,9 @@ constexpr const char* kSolveUsage =
     "  --ground-collision      the page is an obstacle (pop-ups inside a book)\n"
     "  --page-size WxH         page in mm (default 210x210)\n"
     "  --threads N             worker threads (default: every core)\n"
+    "  --device auto|cpu|cuda  where the search is evaluated: cuda on the GPU\n"
+    "                          (a build with CUDA), cpu on every core; auto, the\n"
+    "                          default, is the CPU while the GPU is not faster\n"
     "  --time-limit S          stop after S seconds, keeping the best so far\n"
     "  --alternatives K        designs to keep, 1..20 (default 3)\n"
     "\n"
@@ -220,7 +223,7 @@ void page_size(const std::string& text, double& width, double& height) {
 int solve_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv,
                                {"-o", "--output", "--preset", "--seed", "--max-mechanisms", "--max-extended",
-                                "--page-size", "--threads", "--time-limit", "--alternatives"},
+                                "--page-size", "--threads", "--device", "--time-limit", "--alternatives"},
                                kSolveUsage, {"--ground-collision"});
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
   const std::string out = output_path(args, "solve needs -o DESIGN.json");
@@ -236,6 +239,11 @@ int solve_command(int argc, char** argv) {
   if (!flag("--max-mechanisms").empty()) options.max_mechanisms = whole_number("--max-mechanisms", flag("--max-mechanisms"), 1, 5);
   if (!flag("--max-extended").empty()) options.max_extended = whole_number("--max-extended", flag("--max-extended"), 0, 12);
   if (!flag("--threads").empty()) options.threads = whole_number("--threads", flag("--threads"), 1, 256);
+  if (!flag("--device").empty()) {
+    if (flag("--device") != "auto" && flag("--device") != "cpu" && flag("--device") != "cuda")
+      throw UsageError{"--device takes auto, cpu or cuda, not '" + flag("--device") + "'"};
+    options.device = popup::device_from_string(flag("--device"));
+  }
   if (!flag("--alternatives").empty()) options.alternatives = whole_number("--alternatives", flag("--alternatives"), 1, 20);
   if (!flag("--time-limit").empty()) options.time_limit_s = positive_number("--time-limit", flag("--time-limit"));
   options.ground_collision = args.flags.count("--ground-collision") > 0;
@@ -289,6 +297,7 @@ int solve_command(int argc, char** argv) {
                   {"seconds", stats.seconds},
                   {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
                   {"configurations", stats.configurations},
+                  {"device", popup::to_string(stats.device)},
                   {"cancelled", stats.cancelled},
                   {"timed_out", stats.timed_out}};
   popup::write_design(design, out);

@@ -100,7 +100,8 @@ py::dict load_pattern(const std::string& path) {
 // with it held and may return False to cancel.
 std::string solve(const std::string& source_path, const std::string& target_path, const std::string& preset,
                   std::uint64_t seed, int max_mechanisms, int max_extended, bool ground_collision, double page_width,
-                  double page_height, int threads, double time_limit, int alternatives, py::object progress) {
+                  double page_height, int threads, double time_limit, int alternatives, py::object progress,
+                  const std::string& device) {
   popup::SolveOptions options;
   options.preset = popup::preset_from_string(preset);
   options.seed = seed;
@@ -110,6 +111,7 @@ std::string solve(const std::string& source_path, const std::string& target_path
   options.threads = threads;
   options.time_limit_s = time_limit;
   options.alternatives = alternatives;
+  options.device = popup::device_from_string(device);
   options.validate();
   popup::PageOptions page;
   page.width_mm = page_width;
@@ -149,6 +151,7 @@ std::string solve(const std::string& source_path, const std::string& target_path
                   {"configuration", result.solutions.front().configuration.describe()},
                   {"evaluations", result.stats.evaluations},
                   {"seconds", result.stats.seconds},
+                  {"device", popup::to_string(result.stats.device)},
                   {"cancelled", result.stats.cancelled},
                   {"timed_out", result.stats.timed_out}};
   return popup::to_json(design).dump();
@@ -178,6 +181,7 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("max_mechanisms") = 5, py::arg("max_extended") = 12, py::arg("ground_collision") = false,
         py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
         py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("progress") = py::none(),
+        py::arg("device") = "auto",
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");
 }

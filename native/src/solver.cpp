@@ -45,6 +45,32 @@ void SolveOptions::validate() const {
     throw Error("raster resolutions and collision steps must be positive");
 }
 
+EnergyOptions search_energy_options(const SolveOptions& options) {
+  EnergyOptions search;
+  search.raster_mm = options.search_raster_mm;
+  search.ground_collision = options.ground_collision;
+  search.collision.max_step_mm = options.search_collision_step_mm;
+  search.collision.min_samples = 24;
+  search.collision.max_samples = 256;  // a coarse look; the reported designs get the fine one
+  search.collision.require_step_bound = false;
+  return search;
+}
+
+SearchSpace search_space(const Pattern& source, const Pattern& target, const SolveOptions& options) {
+  SearchSpace space;
+  space.pull_tab = options.pull_tab;
+  const Polygon2 a = source.outline_mm(), b = target.outline_mm();
+  double extent = 0.0;
+  for (const Polygon2* outline : {&a, &b}) {
+    Eigen::Vector4d box(1e300, 1e300, -1e300, -1e300);
+    for (const Vec2& v : *outline)
+      box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
+    extent = std::max({extent, box[2] - box[0], box[3] - box[1]});
+  }
+  space.size_mm = extent;
+  return space;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -72,31 +98,20 @@ class Search {
  public:
   Search(const Pattern& source, const Pattern& target, const SolveOptions& options, const ProgressCallback& progress)
       : options_(options), progress_(progress), start_(Clock::now()), rng_(options.seed) {
-    EnergyOptions search;
-    search.raster_mm = options.search_raster_mm;
-    search.ground_collision = options.ground_collision;
-    search.collision.max_step_mm = options.search_collision_step_mm;
-    search.collision.min_samples = 24;
-    search.collision.max_samples = 256;  // a coarse look; the reported designs get the fine one
-    search.collision.require_step_bound = false;
+    const EnergyOptions search = search_energy_options(options);
     search_model_ = std::make_unique<EnergyModel>(source, target, search);
     EnergyOptions final_options = search;
     final_options.raster_mm = options.final_raster_mm;
     final_options.collision = CollisionOptions{};
     final_options.collision.max_step_mm = options.final_collision_step_mm;
     final_model_ = std::make_unique<EnergyModel>(source, target, final_options);
-    space_.pull_tab = options.pull_tab;
-    const Polygon2 a = source.outline_mm(), b = target.outline_mm();
-    double extent = 0.0;
-    for (const Polygon2* outline : {&a, &b}) {
-      Eigen::Vector4d box(1e300, 1e300, -1e300, -1e300);
-      for (const Vec2& v : *outline)
-        box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
-      extent = std::max({extent, box[2] - box[0], box[3] - box[1]});
-    }
-    space_.size_mm = extent;
+    space_ = search_space(source, target, options);
     threads_ = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     build_.constraint_samples = 61;
+    // Auto stays on the CPU for now: measured on one H100 beside 16 cores, the
+    // GPU path is no faster yet (native/cuda/NOTES.md), so it is taken only
+    // when asked for.
+    if (options.device == Device::Cuda) gpu_ = std::make_unique<GpuEvaluator>(*search_model_);
   }
 
   SolveResult run() {
@@ -114,6 +129,7 @@ class Search {
     result.stats.evaluations = evaluations_;
     result.stats.configurations = static_cast<int>(archive_.size());
     result.stats.seconds = elapsed();
+    result.stats.device = gpu_ ? Device::Cuda : Device::Cpu;
     return result;
   }
 
@@ -129,6 +145,7 @@ class Search {
   Clock::time_point start_;
   std::mt19937_64 rng_;
   std::unique_ptr<EnergyModel> search_model_, final_model_;
+  std::unique_ptr<GpuEvaluator> gpu_;
   SearchSpace space_;
   BuildOptions build_;
   unsigned threads_ = 1;
@@ -187,22 +204,50 @@ class Search {
     }
   }
 
-  // Evaluates a batch on every core, in chunks small enough to report progress
-  // and honour cancellation in time.
+  // Runs work(i) for i in [begin, end) on every core.
+  template <typename Work>
+  void on_every_core(size_t begin, size_t end, const Work& work) const {
+    std::atomic<size_t> next{begin};
+    auto run = [&] {
+      for (size_t i = next++; i < end; i = next++) work(i);
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < threads_ && t < end - begin; ++t) pool.emplace_back(run);
+    run();
+    for (std::thread& t : pool) t.join();
+  }
+
+  // The GPU path: mechanisms built on every core, then the batch at once.
+  void evaluate_on_gpu(const Configuration& c, const std::vector<Genes>& batch, size_t begin, size_t end, double bound,
+                       std::vector<Score>& scores) const {
+    std::vector<std::optional<Mechanism>> built(end - begin);
+    on_every_core(begin, end, [&](size_t i) {
+      try {
+        built[i - begin] = build_mechanism(decode(c, batch[i], space_), build_);
+      } catch (const std::exception&) {
+        // Invalid parameters: evaluated as invalid below.
+      }
+    });
+    std::vector<const Mechanism*> mechanisms;
+    for (const std::optional<Mechanism>& m : built) mechanisms.push_back(m ? &*m : nullptr);
+    const std::vector<EnergyTerms> terms = gpu_->evaluate(mechanisms, bound, threads_);
+    for (size_t i = begin; i < end; ++i) scores[i] = score_of(terms[i - begin]);
+  }
+
+  // Evaluates a batch on every core (or the GPU), in chunks small enough to
+  // report progress and honour cancellation in time.
   // Designs that cannot beat `bound` are only known to be no better.
   std::vector<Score> evaluate(const Configuration& c, const std::vector<Genes>& batch, double bound = kNoBound) {
     std::vector<Score> scores(batch.size());
-    const size_t chunk = std::max<size_t>(8, 16 * threads_);
+    // The GPU wants whole populations; a thousand take it well under a second.
+    const size_t chunk = gpu_ ? 4096 : std::max<size_t>(8, 16 * threads_);
     for (size_t begin = 0; begin < batch.size(); begin += chunk) {
       const size_t end = std::min(batch.size(), begin + chunk);
-      std::atomic<size_t> next{begin};
-      auto work = [&] {
-        for (size_t i = next++; i < end; i = next++) scores[i] = evaluate_one(c, batch[i], *search_model_, build_, bound);
-      };
-      std::vector<std::thread> pool;
-      for (unsigned t = 1; t < threads_ && t < end - begin; ++t) pool.emplace_back(work);
-      work();
-      for (std::thread& t : pool) t.join();
+      if (gpu_)
+        evaluate_on_gpu(c, batch, begin, end, bound, scores);
+      else
+        on_every_core(begin, end,
+                      [&](size_t i) { scores[i] = evaluate_one(c, batch[i], *search_model_, build_, bound); });
       evaluations_ += static_cast<long long>(end - begin);
       for (size_t i = begin; i < end; ++i) note(c, batch[i], scores[i]);
       report();

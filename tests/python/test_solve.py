@@ -40,6 +40,7 @@ def test_solve_writes_a_checked_design(solved, cli):
     stats = design["solve"]
     assert stats["evaluations"] > 100 and stats["preset"] == "fast"
     assert stats["cancelled"] is False
+    assert stats["device"] == "cpu"  # auto stays on the CPU
     assert run_cli(cli, "check", out).returncode == 0
 
 
@@ -74,6 +75,7 @@ def test_same_seed_same_design(solved, cli, tmp_path):
     (["--page-size", "210"], "--page-size takes WxH"),
     (["--page-size", "axb"], "--page-size takes a positive number"),
     (["--seed", "-1"], "--seed"),
+    (["--device", "gpu"], "--device takes auto, cpu or cuda"),
     (["--frobnicate"], "unknown option"),
 ])
 def test_bad_options_are_refused(cli, tmp_path, args, message):
@@ -128,6 +130,19 @@ def test_module_solve_reports_progress_and_cancels(native):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), max_mechanisms=9)
     with pytest.raises(native.PopupError, match="unknown preset"):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), preset="slow")
+    with pytest.raises(native.PopupError, match="unknown device 'gpu'"):
+        native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), device="gpu")
+
+
+def test_asking_for_the_gpu_without_one_says_why(cli, tmp_path):
+    out = tmp_path / "x.json"
+    done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", out, *QUICK,
+                   "--device", "cuda")
+    if done.returncode == 0:
+        pytest.skip("this build evaluates on a GPU here: nothing is missing")
+    assert done.returncode == 1
+    assert "no GPU evaluation" in done.stderr and ("built without CUDA" in done.stderr or "CUDA device" in done.stderr)
+    assert not out.exists()
 
 
 def png_size(path):

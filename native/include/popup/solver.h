@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "popup/energy.h"
+#include "popup/gpu_evaluation.h"
 #include "popup/linkage_tree.h"
 #include "popup/pattern.h"
 #include "popup/search_space.h"
@@ -44,6 +45,12 @@ struct SolveOptions {
   int max_extended = 12;   // extended patches: 0..12
   bool ground_collision = false;
   int threads = 0;            // 0: every core
+  // Where the search's energy is evaluated: cuda on the GPU
+  // (gpu_evaluation.h; fails, saying why, without CUDA or a device), cpu on
+  // every core. Auto is the CPU for now, since the GPU path is not faster
+  // yet (native/cuda/NOTES.md). The reported designs' energy is always the
+  // CPU's.
+  Device device = Device::Auto;
   double time_limit_s = 0.0;  // 0: none
   int alternatives = 3;       // designs returned, ranked: 1..20
   PullTabOptions pull_tab;
@@ -83,6 +90,7 @@ struct SolveStats {
   long long evaluations = 0;
   double seconds = 0.0;
   int configurations = 0;  // configurations searched
+  Device device = Device::Cpu;  // what evaluated the search
   bool cancelled = false;
   bool timed_out = false;
 };
@@ -101,6 +109,11 @@ struct Progress {
 // Called at least twice a second from the calling thread; return false to
 // cancel (the best designs so far are kept).
 using ProgressCallback = std::function<bool(const Progress&)>;
+
+// The energy the search ranks candidates by (coarse collision sampling), and
+// the ranges of its genes.
+EnergyOptions search_energy_options(const SolveOptions& options);
+SearchSpace search_space(const Pattern& source, const Pattern& target, const SolveOptions& options);
 
 SolveResult solve(const Pattern& source, const Pattern& target, const SolveOptions& options,
                   const ProgressCallback& progress = {});
