@@ -21,6 +21,7 @@ struct Case {
   const char* source;
   const char* target;
 };
+void PrintTo(const Case& c, std::ostream* out) { *out << c.source << " to " << c.target; }
 
 class GpuAgainstCpu : public ::testing::TestWithParam<Case> {};
 
