@@ -1,5 +1,5 @@
 // GpuEvaluator of the CUDA build: the CPU stages on worker threads, the
-// rasters and the collision tests in kernels.cu.
+// rasters, the shape-context matching and the collision tests in kernels.cu.
 #include "popup/gpu_evaluation.h"
 
 #include <algorithm>
@@ -169,7 +169,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
     throw Error(std::string("GPU evaluation failed: ") + e.what());
   }
 
-  // Ea and Ef, then (where the bound allows) Ec and the sampled motion, on the CPU.
+  // Ea and Ef, then (where the bound allows) the covered outlines' descriptors, on the CPU.
   const cuda::Grid& grid = impl_->grid;
   const size_t pixels = static_cast<size_t>(grid.width) * grid.height;
   CollisionOptions collision = options.collision;
