@@ -105,7 +105,7 @@ py::dict load_pattern(const std::string& path) {
 std::string solve(const std::string& source_path, const std::string& target_path, const std::string& preset,
                   std::uint64_t seed, int max_mechanisms, int max_extended, bool ground_collision, double page_width,
                   double page_height, int threads, double time_limit, int alternatives, bool refine,
-                  py::object progress) {
+                  py::object progress, const std::string& device) {
   popup::DesignOptions request;
   popup::SolveOptions& options = request.solve;
   options.preset = popup::preset_from_string(preset);
@@ -119,6 +119,7 @@ std::string solve(const std::string& source_path, const std::string& target_path
   request.page.width_mm = page_width;
   request.page.height_mm = page_height;
   request.refine = refine;
+  options.device = popup::device_from_string(device);
   popup::Design design;
   {
     py::gil_scoped_release release;
@@ -208,7 +209,7 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("max_mechanisms") = 5, py::arg("max_extended") = 12, py::arg("ground_collision") = false,
         py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
         py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("refine") = true,
-        py::arg("progress") = py::none(),
+        py::arg("progress") = py::none(), py::arg("device") = "auto",
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
   m.def("poses_at", &poses_at, py::arg("design_json"), py::arg("ts"),
         "Poses of every patch at each state t in [0, 1]: [per t][per patch] 16 numbers row-major (mm).");

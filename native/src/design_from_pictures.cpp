@@ -47,6 +47,7 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
                   {"seconds", stats.seconds},
                   {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
                   {"configurations", stats.configurations},
+                  {"device", to_string(stats.device)},
                   {"cancelled", stats.cancelled},
                   {"timed_out", stats.timed_out},
                   {"energy_unrefined", energy_to_json(best.energy)}};
