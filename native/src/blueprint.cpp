@@ -1,5 +1,7 @@
 #include "popup/blueprint.h"
 
+#include "popup/polygon_booleans.h"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -378,10 +380,12 @@ struct Layouter {
       Joint j;
       j.carrier = p.id;
       j.destination = host.id;
-      const double overlap = overlap_area(p.polygon, host.polygon);
+      // The largest piece where they overlap (the host may be non-convex once refined).
+      const std::vector<Polygon2> shared = intersection(p.polygon, host.polygon);
+      const double overlap = shared.empty() ? 0.0 : std::abs(signed_area(shared.front()));
       if (overlap >= std::min(1.0, 0.05 * std::abs(signed_area(p.polygon)))) {
         j.kind = Joint::GlueArea;
-        j.mark = clip_to(p.polygon, host.polygon);
+        j.mark = shared.front();
         j.mark_face = p.glued_side >= 0 ? 1 : -1;
         j.carrier_face = -j.mark_face;
         joints.push_back(j);
@@ -435,17 +439,6 @@ struct Layouter {
       else
         joints.push_back(j);
     }
-  }
-
-  static Polygon2 clip_to(const Polygon2& polygon, const Polygon2& convex) {
-    Polygon2 clipped = polygon;
-    const bool ccw = signed_area(convex) > 0;
-    for (size_t i = 0; i < convex.size() && clipped.size() >= 3; ++i) {
-      Vec2 a = convex[i], b = convex[(i + 1) % convex.size()];
-      if (!ccw) std::swap(a, b);
-      clipped = clip_to_left_of(clipped, Line2{a, (b - a).normalized()});
-    }
-    return remove_duplicate_vertices(clipped, 1e-9);
   }
 
   static bool shared_edge(const Polygon2& p, const Polygon2& q, Segment& shared) {
@@ -575,16 +568,19 @@ struct Layouter {
     const Vec2 mid = 0.5 * (s.line[0] + s.line[1]);
     const Vec2 u = (s.line[1] - s.line[0]).normalized();
     const double wanted = 0.5 * std::max((s.line[1] - s.line[0]).norm(), width + 2 * options.slit_clearance_mm);
-    // How far the slit's line runs inside the (convex) patch either way from its middle.
+    // How far the slit's line runs inside the patch either way from its
+    // middle: to the nearest edge it crosses (refined patches need not be convex).
     const Polygon2& host = m.patches[s.patch].polygon;
-    const double orientation = signed_area(host) > 0 ? 1.0 : -1.0;
     double lo = -wanted, hi = wanted;
     for (size_t k = 0; k < host.size(); ++k) {
       const Vec2 a = host[k], e = host[(k + 1) % host.size()] - a;
-      const double at = orientation * cross(e, mid - a), rate = orientation * cross(e, u);
-      if (std::abs(rate) < 1e-12) continue;
-      if (rate > 0) lo = std::max(lo, -at / rate);
-      else hi = std::min(hi, -at / rate);
+      const double denominator = cross(u, e);
+      if (std::abs(denominator) < 1e-12) continue;
+      const double along = cross(a - mid, e) / denominator;  // on the slit's line
+      const double on_edge = cross(a - mid, u) / denominator;  // on the edge, 0..1
+      if (on_edge < 0.0 || on_edge > 1.0) continue;
+      if (along < 0) lo = std::max(lo, along);
+      else hi = std::min(hi, along);
     }
     if (hi - lo < std::max(width, (s.line[1] - s.line[0]).norm()) - 1e-6)
       throw Error("blueprint: the slit for " + piece_name(slide.id) + " (at least " + fmt(width) +

@@ -1,8 +1,5 @@
 #include "popup/refinement.h"
 
-#include <CGAL/Boolean_set_operations_2.h>
-#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
-#include <CGAL/Polygon_set_2.h>
 #include <CGAL/convex_hull_2.h>
 
 #include <algorithm>
@@ -10,6 +7,7 @@
 #include <iterator>
 #include <list>
 
+#include "exact_polygons.h"
 #include "popup/collision.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
@@ -19,40 +17,11 @@ namespace popup {
 
 namespace {
 
-using Kernel = CGAL::Exact_predicates_exact_constructions_kernel;
-using ExactPolygon = CGAL::Polygon_2<Kernel>;
-using ExactPolygonWithHoles = CGAL::Polygon_with_holes_2<Kernel>;
-using Region = CGAL::Polygon_set_2<Kernel>;
+using ExactPolygon = exact::Polygon;
+using ExactPolygonWithHoles = exact::PolygonWithHoles;
+using exact::Region;
 
 bool is_picture(const Patch& p) { return p.role != PatchRole::Tab; }
-
-// A simple polygon, counter-clockwise, or nothing (CGAL's booleans require
-// simple input; a degenerate one is left out).
-std::optional<ExactPolygon> exact(const Polygon2& polygon) {
-  const Polygon2 clean = remove_duplicate_vertices(polygon, 1e-9);
-  if (clean.size() < 3) return std::nullopt;
-  ExactPolygon p;
-  for (const Vec2& v : clean) p.push_back(Kernel::Point_2(v.x(), v.y()));
-  if (!p.is_simple()) return std::nullopt;
-  if (p.orientation() == CGAL::CLOCKWISE) p.reverse_orientation();
-  if (p.orientation() == CGAL::COLLINEAR) return std::nullopt;
-  return p;
-}
-
-Polygon2 inexact(const ExactPolygon& polygon) {
-  Polygon2 out;
-  for (auto v = polygon.vertices_begin(); v != polygon.vertices_end(); ++v)
-    out.emplace_back(CGAL::to_double(v->x()), CGAL::to_double(v->y()));
-  // Collinear runs come from splitting edges (and rounding to doubles keeps
-  // them within a hair of collinear): merge them back.
-  Polygon2 merged;
-  for (size_t i = 0; i < out.size(); ++i) {
-    const Vec2& prev = merged.empty() ? out.back() : merged.back();
-    const Vec2& next = out[(i + 1) % out.size()];
-    if (distance_to_segment(out[i], prev, next) > 1e-6) merged.push_back(out[i]);
-  }
-  return remove_duplicate_vertices(merged, 1e-9);
-}
 
 double area(const Region& region) {
   std::list<ExactPolygonWithHoles> parts;
@@ -71,7 +40,7 @@ Region picture_region(const Pattern& pattern, const Map& to_frame) {
   auto mapped = [&](const Polygon2& polygon) {
     Polygon2 out;
     for (const Vec2& v : polygon) out.push_back(to_frame(v));
-    return exact(out);
+    return exact::from(out);
   };
   Region region;
   const std::optional<ExactPolygon> outline = mapped(pattern.outline_mm());
@@ -101,7 +70,7 @@ struct FlatMap {
 Region kept_anyway(const Mechanism& m, const Patch& patch, const RefineOptions& options) {
   Region keep;
   auto add = [&](const Polygon2& polygon) {
-    if (const std::optional<ExactPolygon> p = exact(polygon)) keep.join(*p);
+    if (const std::optional<ExactPolygon> p = exact::from(polygon)) keep.join(*p);
   };
   for (const Hinge& h : m.hinges)
     if (h.patches[0] == patch.id || h.patches[1] == patch.id) add(strip(h.line[0], h.line[1], options.hinge_strip_mm));
@@ -119,7 +88,7 @@ Region kept_anyway(const Mechanism& m, const Patch& patch, const RefineOptions& 
 // The refined outline of one patch, or nothing when it stays as it is.
 std::optional<Polygon2> refined_outline(const Mechanism& m, const Patch& patch, const Pose pose[2],
                                         const Pattern* patterns[2], const RefineOptions& options) {
-  const std::optional<ExactPolygon> whole = exact(patch.polygon);
+  const std::optional<ExactPolygon> whole = exact::from(patch.polygon);
   if (!whole) return std::nullopt;
   Region wanted = kept_anyway(m, patch, options);
   for (int state = 0; state < 2; ++state) {
@@ -136,7 +105,7 @@ std::optional<Polygon2> refined_outline(const Mechanism& m, const Patch& patch, 
   if (parts.empty()) return std::nullopt;
   ExactPolygon outline = parts.front().outer_boundary();
   if (parts.size() > 1) {
-    std::vector<Kernel::Point_2> points, hull;
+    std::vector<exact::Kernel::Point_2> points, hull;
     for (const ExactPolygonWithHoles& part : parts)
       points.insert(points.end(), part.outer_boundary().vertices_begin(), part.outer_boundary().vertices_end());
     CGAL::convex_hull_2(points.begin(), points.end(), std::back_inserter(hull));
@@ -149,7 +118,7 @@ std::optional<Polygon2> refined_outline(const Mechanism& m, const Patch& patch, 
     outline = pieces.front().outer_boundary();
   }
   if (CGAL::to_double(whole->area() - outline.area()) < options.min_gain_mm2) return std::nullopt;
-  return inexact(outline);
+  return exact::to_doubles(outline);
 }
 
 // What must still hold once paper is cut: every check the solver's designs pass.
@@ -189,7 +158,7 @@ CoverageAreas coverage_areas(const Mechanism& mechanism, const Pattern& source, 
       const FlatMap map(poses[static_cast<size_t>(p.id)]);
       Polygon2 footprint;
       for (const Vec2& v : p.polygon) footprint.push_back(map.to_page(v));
-      if (const std::optional<ExactPolygon> e = exact(footprint)) paper.join(*e);
+      if (const std::optional<ExactPolygon> e = exact::from(footprint)) paper.join(*e);
     }
     const Region picture = picture_region(*patterns[state], [](const Vec2& v) { return v; });
     Region redundant = paper, unrepresented = picture;

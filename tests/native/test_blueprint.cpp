@@ -22,12 +22,14 @@ struct Case {
 
 // Every example, and solved designs that stretch the layout: one with hinges
 // too short for tabs, one with pieces too big to fold in one, one whose
-// ground is a 2 mm sliver with no room for the pull-tab's tab.
+// ground is a 2 mm sliver with no room for the pull-tab's tab, and a refined
+// one (non-convex patches, one holding a slide's slit).
 std::vector<Case> cases() {
   std::vector<Case> out;
   for (Paper paper : {Paper::A4, Paper::Letter}) {
     for (const std::string& name : testing::example_names()) out.push_back({name, paper});
-    for (const char* name : {"blueprint_tiny_hinges", "blueprint_unfoldable", "blueprint_sliver_ground"}) out.push_back({name, paper, true});
+    for (const char* name : {"blueprint_tiny_hinges", "blueprint_unfoldable", "blueprint_sliver_ground", "blueprint_refined"})
+      out.push_back({name, paper, true});
   }
   return out;
 }
