@@ -27,14 +27,16 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
                     {"alternatives", o.alternatives}, {"refine", options.refine}};
   design.tree = best.tree;
   simulate(design);
+  // The energy stays the search's, so that the design and its alternatives
+  // rank on one scale; the refined patches' own energy goes in the
+  // refinement report. (It is no fair score of the cut: the published
+  // energy normalises the areas by the paper's, which cutting shrinks.)
   design.energy = best.energy;
   if (options.refine) {
     const RefinementReport report = refine(design, source, target, options.refinement);
-    if (!report.cropped_patches.empty()) {
-      // Cutting paper changes the areas and the flip term: score it again,
-      // as the solver scored its designs.
-      design.energy = EnergyModel(source, target, final_energy_options(o)).evaluate(design.mechanism);
-    }
+    if (!report.cropped_patches.empty())
+      design.refinement["energy"] =
+          energy_to_json(EnergyModel(source, target, final_energy_options(o)).evaluate(design.mechanism));
   }
   for (size_t i = 1; i < result.solutions.size(); ++i)
     design.alternatives.push_back({{"energy", energy_to_json(result.solutions[i].energy)},
@@ -49,8 +51,7 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
                   {"configurations", stats.configurations},
                   {"device", to_string(stats.device)},
                   {"cancelled", stats.cancelled},
-                  {"timed_out", stats.timed_out},
-                  {"energy_unrefined", energy_to_json(best.energy)}};
+                  {"timed_out", stats.timed_out}};
   return design;
 }
 

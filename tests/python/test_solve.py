@@ -57,8 +57,11 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
         assert refinement["after"]["redundant_mm2"][state] <= refinement["before"]["redundant_mm2"][state]
         assert refinement["after"]["unrepresented_mm2"][state] <= refinement["before"]["unrepresented_mm2"][state] + 1e-6
     assert refinement["removed_mm2"] > 0
-    # The energy is the refined design's; the search's is kept beside it.
-    assert design["solve"]["energy_unrefined"]["E"] != design["energy"]["E"]
+    # The energy is the search's, on the scale of the alternatives; the
+    # refined patches' own is in the report.
+    refined = refinement["energy"]
+    assert refined["collision_free"] is True
+    assert refined["E"] == pytest.approx(0.4 * (refined["Ec"] + refined["Ea"]) + 0.6 * refined["Ef"])
 
     whole = tmp_path / "whole.json"
     done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", whole, *QUICK, "--no-refine")
@@ -66,7 +69,7 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
     unrefined = load(whole)
     assert "outlines" not in unrefined and "refinement" not in unrefined
     assert unrefined["linkage_tree"] == design["linkage_tree"]
-    assert unrefined["energy"] == design["solve"]["energy_unrefined"]
+    assert unrefined["energy"] == design["energy"]
 
 
 def test_alternatives_are_ranked_and_distinct(solved):

@@ -20,8 +20,9 @@ struct DesignOptions {
 };
 
 // Throws popup::Error for unreadable pictures or when no valid design exists.
-// The design's energy is its final one (after refinement); design.solve says
-// what the search did.
+// The design's energy is the one the search ranked it by (before refinement,
+// like its alternatives'); design.refinement says what refinement did and
+// design.solve what the search did.
 Design design_from_pictures(const std::string& source_path, const std::string& target_path,
                             const DesignOptions& options, const ProgressCallback& progress = {});
 
