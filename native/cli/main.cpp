@@ -10,10 +10,10 @@
 #include "popup/collision.h"
 #include "popup/degrees_of_freedom.h"
 #include "popup/design_file.h"
-#include "popup/error.h"
-#include "popup/invariants.h"
 #include "popup/design_from_pictures.h"
 #include "popup/design_painting.h"
+#include "popup/error.h"
+#include "popup/invariants.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 

@@ -21,8 +21,6 @@ Eigen::Vector4d frame_for(const Pattern& a, const Pattern& b, double margin_frac
   return box + Eigen::Vector4d(-margin, -margin, margin, margin);
 }
 
-bool is_picture(const Patch& patch) { return patch.role != PatchRole::Tab; }
-
 }  // namespace
 
 Polygon2 covered_outline(const VisibilityRaster& r) {
@@ -93,9 +91,7 @@ bool EnergyModel::flat_layouts(const Mechanism& m, FlatLayout layouts[2], double
     terms.E = kInvalidEnergy;
     return false;
   };
-  double total_area = 0.0;
-  for (const Patch& patch : m.patches)
-    if (is_picture(patch)) total_area += std::abs(signed_area(patch.polygon));
+  const double total_area = picture_area(m);
   if (total_area <= 0) return invalid();
   cell_area = options_.raster_mm * options_.raster_mm / total_area;
   layouts[0] = flat_layout(m, FlatState::Untransformed);

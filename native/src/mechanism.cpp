@@ -507,4 +507,11 @@ Mechanism build_mechanism(const LinkageTree& tree, const BuildOptions& options) 
   return Builder(tree, options).build();
 }
 
+double picture_area(const Mechanism& mechanism) {
+  double total = 0.0;
+  for (const Patch& p : mechanism.patches)
+    if (is_picture(p)) total += std::abs(signed_area(p.polygon));
+  return total;
+}
+
 }  // namespace popup

@@ -21,8 +21,6 @@ using ExactPolygon = exact::Polygon;
 using ExactPolygonWithHoles = exact::PolygonWithHoles;
 using exact::Region;
 
-bool is_picture(const Patch& p) { return p.role != PatchRole::Tab; }
-
 double area(const Region& region) {
   std::list<ExactPolygonWithHoles> parts;
   region.polygons_with_holes(std::back_inserter(parts));
@@ -137,18 +135,11 @@ std::string failed_check(const Design& design) {
   return "";
 }
 
-double paper_area(const Mechanism& m) {
-  double total = 0.0;
-  for (const Patch& p : m.patches)
-    if (is_picture(p)) total += std::abs(signed_area(p.polygon));
-  return total;
-}
-
 }  // namespace
 
 CoverageAreas coverage_areas(const Mechanism& mechanism, const Pattern& source, const Pattern& target) {
   CoverageAreas areas;
-  areas.paper = paper_area(mechanism);
+  areas.paper = picture_area(mechanism);
   const Pattern* patterns[2] = {&source, &target};
   for (int state = 0; state < 2; ++state) {
     const std::vector<Pose> poses = patch_poses(mechanism, static_cast<double>(state));

@@ -70,6 +70,9 @@ struct Mechanism {
 // Builds and validates. The pull-tab is added when tree.pull_tab.enabled.
 Mechanism build_mechanism(const LinkageTree& tree, const BuildOptions& options = {});
 
+// Total area (mm^2) of the patches that show the picture (is_picture).
+double picture_area(const Mechanism& mechanism);
+
 // The input angle of the root, a smooth monotone function of t in [0, 1]
 // from 0 to pi.
 double drive_angle(double t);

@@ -26,6 +26,9 @@ struct Patch {
   int glued_side = 0;
 };
 
+// Part of the picture the pop-up shows: every patch but the pull-tab's.
+inline bool is_picture(const Patch& patch) { return patch.role != PatchRole::Tab; }
+
 // A segment shared by two patches, about which they rotate.
 struct Hinge {
   int id = 0;
