@@ -74,8 +74,9 @@ bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Triangle& t) {
   const Vec3 e1 = t[1] - t[0], e2 = t[2] - t[0];
   const Vec3 h = dir.cross(e2);
   const double det = e1.dot(h);
-  const double scale = e1.norm() * e2.norm() * dir.norm();
-  if (std::abs(det) <= 1e-12 * scale) return false;  // parallel: the coplanar test decides
+  // Parallel (|det| <= 1e-12 |e1| |e2| |dir|, squared to spare the roots):
+  // the coplanar test decides.
+  if (det * det <= 1e-24 * e1.squaredNorm() * e2.squaredNorm() * dir.squaredNorm()) return false;
   const double inv = 1.0 / det;
   const Vec3 s = p - t[0];
   const double u = inv * s.dot(h);
@@ -108,17 +109,45 @@ bool coplanar_overlap(const Triangle& a, const Triangle& b, const Vec3& normal) 
   return true;
 }
 
-bool triangles_cross(Triangle a, Triangle b, double tolerance) {
-  if (!erode(a, tolerance) || !erode(b, tolerance)) return false;
-  const Vec3 na = (a[1] - a[0]).cross(a[2] - a[0]).normalized();
-  const Vec3 nb = (b[1] - b[0]).cross(b[2] - b[0]).normalized();
-  if (na.cross(nb).norm() < 1e-9 && std::abs(na.dot(b[0] - a[0])) < tolerance)
-    return coplanar_overlap(a, b, na);
+// A patch triangle at one sample: already eroded, with its box and normal.
+struct PosedTriangle {
+  Triangle corners;
+  Box box;
+  Vec3 normal;
+};
+
+// True when the triangle lies strictly on one side of the plane (by more
+// than rounding): then no edge of it meets that plane, nor any edge in the
+// plane meets it.
+bool off_plane(const Triangle& t, const Vec3& normal, const Vec3& on_plane) {
+  constexpr double kRoundingMm = 1e-9;
+  const double d0 = normal.dot(t[0] - on_plane), d1 = normal.dot(t[1] - on_plane), d2 = normal.dot(t[2] - on_plane);
+  return std::min({d0, d1, d2}) > kRoundingMm || std::max({d0, d1, d2}) < -kRoundingMm;
+}
+
+bool triangles_cross(const PosedTriangle& a, const PosedTriangle& b, double tolerance) {
+  if (off_plane(b.corners, a.normal, a.corners[0]) || off_plane(a.corners, b.normal, b.corners[0])) return false;
+  if (a.normal.cross(b.normal).norm() < 1e-9 && std::abs(a.normal.dot(b.corners[0] - a.corners[0])) < tolerance)
+    return coplanar_overlap(a.corners, b.corners, a.normal);
   for (int k = 0; k < 3; ++k) {
-    if (segment_hits_triangle(a[k], a[(k + 1) % 3], b)) return true;
-    if (segment_hits_triangle(b[k], b[(k + 1) % 3], a)) return true;
+    if (segment_hits_triangle(a.corners[k], a.corners[(k + 1) % 3], b.corners)) return true;
+    if (segment_hits_triangle(b.corners[k], b.corners[(k + 1) % 3], a.corners)) return true;
   }
   return false;
+}
+
+// Each patch's triangles eroded once, in its own plane: a pose is rigid, so
+// eroding there and posing is eroding the posed triangle.
+std::vector<std::vector<Triangle>> eroded_triangles(const Mechanism& m, double tolerance) {
+  std::vector<std::vector<Triangle>> eroded(m.patches.size());
+  for (size_t i = 0; i < m.patches.size(); ++i) {
+    const Polygon2& polygon = m.patches[i].polygon;
+    for (const auto& t : triangulate(polygon)) {
+      Triangle tri{lift(polygon[t[0]]), lift(polygon[t[1]]), lift(polygon[t[2]])};
+      if (erode(tri, tolerance)) eroded[i].push_back(tri);
+    }
+  }
+  return eroded;
 }
 
 }  // namespace
@@ -127,8 +156,7 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
   CollisionReport report;
   const auto exempt = exempt_body_pairs(m);
   const size_t n = m.patches.size();
-  std::vector<std::vector<std::array<int, 3>>> triangles(n);
-  for (size_t i = 0; i < n; ++i) triangles[i] = triangulate(m.patches[i].polygon);
+  const std::vector<std::vector<Triangle>> triangles = eroded_triangles(m, options.tolerance_mm);
 
   MotionOptions sampling;
   sampling.min_samples = options.min_samples;
@@ -149,41 +177,61 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
     it->second.last_t = t;
   };
 
-  std::vector<std::vector<Vec3>> world(n);
+  // The pairs of patches that may not touch.
+  std::vector<std::pair<int, int>> tested;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      if (!exempt[m.patches[i].body][m.patches[j].body] && !slit_pair(m, static_cast<int>(i), static_cast<int>(j)))
+        tested.emplace_back(static_cast<int>(i), static_cast<int>(j));
+
+  std::vector<std::vector<PosedTriangle>> posed(n);
+  std::vector<size_t> posed_at(n, 0);  // the sample a patch's triangles were posed for
   std::vector<Box> boxes(n);
+  std::vector<Vec3> world;
   for (size_t s = 1; s + 1 < ts.size(); ++s) {
     const double t = ts[s];
     const std::vector<Pose> poses = body_poses(m, t);
     for (size_t i = 0; i < n; ++i) {
       const Patch& patch = m.patches[i];
-      world[i].clear();
-      for (const Vec2& v : patch.polygon) world[i].push_back(poses[patch.body] * lift(v));
-      boxes[i] = box_of(world[i].data(), world[i].size());
+      const Pose& pose = poses[patch.body];
+      world.clear();
+      for (const Vec2& v : patch.polygon) world.push_back(pose * lift(v));
+      boxes[i] = box_of(world.data(), world.size());
       if (options.ground_collision && patch.body != 0 && boxes[i].lo.z() < -options.tolerance_mm)
         record(static_cast<int>(i), -1, t);
     }
-    for (size_t i = 0; i < n; ++i) {
-      for (size_t j = i + 1; j < n; ++j) {
-        if (exempt[m.patches[i].body][m.patches[j].body] || slit_pair(m, static_cast<int>(i), static_cast<int>(j)))
-          continue;
-        if (!boxes[i].overlaps(boxes[j], 0.0)) continue;
-        bool hit = false;
-        for (const auto& ti : triangles[i]) {
-          const Triangle a{world[i][ti[0]], world[i][ti[1]], world[i][ti[2]]};
-          const Box ba = box_of(a.data(), 3);
-          if (!ba.overlaps(boxes[j], 0.0)) continue;
-          for (const auto& tj : triangles[j]) {
-            const Triangle b{world[j][tj[0]], world[j][tj[1]], world[j][tj[2]]};
-            if (!ba.overlaps(box_of(b.data(), 3), 0.0)) continue;
-            if (triangles_cross(a, b, options.tolerance_mm)) {
-              hit = true;
-              break;
-            }
-          }
-          if (hit) break;
-        }
-        if (hit) record(static_cast<int>(i), static_cast<int>(j), t);
+    // A patch's triangles are posed when its box first meets another's.
+    auto posed_triangles = [&](int i) -> const std::vector<PosedTriangle>& {
+      if (posed_at[i] == s) return posed[i];
+      posed_at[i] = s;
+      const Pose& pose = poses[m.patches[i].body];
+      const Vec3 normal = pose.linear().col(2);  // the patch plane's (the tests ignore its sign)
+      posed[i].resize(triangles[i].size());
+      for (size_t k = 0; k < triangles[i].size(); ++k) {
+        PosedTriangle& p = posed[i][k];
+        for (int c = 0; c < 3; ++c) p.corners[c] = pose * triangles[i][k][c];
+        p.box = box_of(p.corners.data(), 3);
+        p.normal = normal;
       }
+      return posed[i];
+    };
+    for (const auto& [i, j] : tested) {
+      if (!boxes[i].overlaps(boxes[j], 0.0)) continue;
+      const std::vector<PosedTriangle>& of_i = posed_triangles(i);
+      const std::vector<PosedTriangle>& of_j = posed_triangles(j);
+      bool hit = false;
+      for (const PosedTriangle& a : of_i) {
+        if (!a.box.overlaps(boxes[j], 0.0)) continue;
+        for (const PosedTriangle& b : of_j) {
+          if (!a.box.overlaps(b.box, 0.0)) continue;
+          if (triangles_cross(a, b, options.tolerance_mm)) {
+            hit = true;
+            break;
+          }
+        }
+        if (hit) break;
+      }
+      if (hit) record(i, j, t);
     }
   }
   for (const auto& entry : found) report.collisions.push_back(entry.second);
