@@ -3,15 +3,14 @@
 #include "popup/gpu_evaluation.h"
 
 #include <algorithm>
-#include <atomic>
 #include <optional>
 #include <stdexcept>
-#include <thread>
 
 #include "kernels.h"
 #include "popup/collision.h"
 #include "popup/error.h"
 #include "popup/motion.h"
+#include "popup/worker_pool.h"
 
 namespace popup {
 
@@ -19,23 +18,18 @@ std::string gpu_unavailable_reason() { return cuda::Kernels::unavailable_reason(
 
 namespace {
 
-// Runs work(i) for i in [0, n) on `threads` threads; failed(i) where work(i)
-// throws (a failure deep inside a library rules that design out, as
+// Runs work(i) for i in [0, n) on the pool; failed(i) where work(i) throws
+// (a failure deep inside a library rules that design out, as
 // EnergyModel::evaluate's caller does).
 template <typename Work, typename Failed>
-void parallel_for(size_t n, unsigned threads, const Work& work, const Failed& failed) {
-  std::atomic<size_t> next{0};
-  auto run = [&] {
-    for (size_t i = next++; i < n; i = next++) try {
-        work(i);
-      } catch (const std::exception&) {
-        failed(i);
-      }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads && t < n; ++t) pool.emplace_back(run);
-  run();
-  for (std::thread& t : pool) t.join();
+void parallel_for(WorkerPool& pool, size_t n, const Work& work, const Failed& failed) {
+  pool.run(n, [&](size_t i) {
+    try {
+      work(i);
+    } catch (const std::exception&) {
+      failed(i);
+    }
+  });
 }
 
 void append_pose(std::vector<double>& out, const Pose& pose) {
@@ -82,6 +76,7 @@ struct GpuEvaluator::Impl {
   const EnergyModel& model;
   cuda::Grid grid;
   cuda::Kernels kernels;
+  std::unique_ptr<WorkerPool> pool;  // the CPU stages' threads, kept between batches
   explicit Impl(const EnergyModel& m) : model(m), grid(grid_of(m)), kernels(grid, m.pattern_mask(0), m.pattern_mask(1)) {
     std::vector<float> histograms[2], sums[2];
     for (int st = 0; st < 2; ++st) {
@@ -106,22 +101,27 @@ GpuEvaluator::~GpuEvaluator() = default;
 
 std::string GpuEvaluator::device_name() const { return impl_->kernels.device_name(); }
 
-std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanism*>& batch, double give_up_at,
-                                                unsigned threads) const {
+std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanism*>& batch,
+                                                const std::vector<double>& give_up_at, unsigned threads) const {
+  if (give_up_at.size() != batch.size()) throw Error("GPU evaluation: one bound per design is needed");
   // Larger batches go in slices: the kernels' grids and memory stay bounded.
   constexpr size_t kSlice = 8192;
   if (batch.size() > kSlice) {
     std::vector<EnergyTerms> out;
     for (size_t begin = 0; begin < batch.size(); begin += kSlice) {
-      const std::vector<const Mechanism*> slice(batch.begin() + static_cast<long>(begin),
-                                                batch.begin() + static_cast<long>(std::min(batch.size(), begin + kSlice)));
-      const std::vector<EnergyTerms> part = evaluate(slice, give_up_at, threads);
+      const long first = static_cast<long>(begin), last = static_cast<long>(std::min(batch.size(), begin + kSlice));
+      const std::vector<const Mechanism*> slice(batch.begin() + first, batch.begin() + last);
+      const std::vector<double> bounds(give_up_at.begin() + first, give_up_at.begin() + last);
+      const std::vector<EnergyTerms> part = evaluate(slice, bounds, threads);
       out.insert(out.end(), part.begin(), part.end());
     }
     return out;
   }
   const EnergyModel& model = impl_->model;
   const EnergyOptions& options = model.options();
+  if (!impl_->pool || impl_->pool->threads() != std::max(1u, threads))
+    impl_->pool = std::make_unique<WorkerPool>(std::max(1u, threads));
+  WorkerPool& pool = *impl_->pool;
   std::vector<Individual> all(batch.size());
   auto rule_out = [](Individual& d) {
     d.terms = EnergyTerms{};
@@ -131,7 +131,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   };
 
   // The flat layouts, on the CPU.
-  parallel_for(all.size(), threads, [&](size_t i) {
+  parallel_for(pool, all.size(), [&](size_t i) {
     Individual& d = all[i];
     d.mechanism = batch[i];
     if (!d.mechanism) return rule_out(d);
@@ -178,7 +178,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   sampling.min_samples = collision.min_samples;
   sampling.max_step_mm = collision.max_step_mm;
   sampling.max_samples = collision.max_samples;
-  parallel_for(rastered.size(), threads, [&](size_t r) {
+  parallel_for(pool, rastered.size(), [&](size_t r) {
     Individual& d = all[rastered[r]];
     AreaCounts area;
     const long long* counted = counts.data() + r * cuda::kCountsPerIndividual;
@@ -186,7 +186,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
     area.unrepresented[0] = counted[2], area.unrepresented[1] = counted[3];
     area.same_side = counted[4];
     model.add_area_terms(area, d.cell_area, d.terms);
-    if (EnergyModel::give_up(d.terms, give_up_at)) return;
+    if (EnergyModel::give_up(d.terms, give_up_at[rastered[r]])) return;
     d.shaped = true;
     for (int st = 0; st < 2; ++st) {
       VisibilityRaster view;
@@ -216,7 +216,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   shapes.nonzero_begin.resize(described.size() * (rows + 1));
   shapes.nonzero_bins.resize(static_cast<size_t>(shapes.nonzero_offset.back()));
   shapes.nonzero_values.resize(shapes.nonzero_bins.size());
-  parallel_for(described.size(), threads, [&](size_t k) {
+  parallel_for(pool, described.size(), [&](size_t k) {
     const ShapeDescriptor& outline = *all[described[k].first].outlines[described[k].second];
     const long offset = shapes.nonzero_offset[k];
     std::copy(outline.nonzero_begin.begin(), outline.nonzero_begin.end(),
@@ -238,11 +238,15 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   for (size_t k = 0; k < described.size(); ++k) all[described[k].first].shape_cost[described[k].second] = shape_costs[k];
 
   // Where the bound allows, the sampled motion and what to test, on the CPU.
-  parallel_for(rastered.size(), threads, [&](size_t r) {
+  parallel_for(pool, rastered.size(), [&](size_t r) {
     Individual& d = all[rastered[r]];
     if (!d.shaped) return;
+    // As add_shape_term: the second state counts only if the first leaves E within the bound.
+    const double bound = give_up_at[rastered[r]];
+    model.set_shape_term(0.0 + d.shape_cost[0], d.terms);
+    if (EnergyModel::give_up(d.terms, bound)) return;
     model.set_shape_term(0.0 + d.shape_cost[0] + d.shape_cost[1], d.terms);
-    if (EnergyModel::give_up(d.terms, give_up_at)) return;
+    if (EnergyModel::give_up(d.terms, bound)) return;
     d.terms.collision_free = true;
     if (!options.check_collisions) return;
     double largest_step = 0.0;
@@ -327,7 +331,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   motion.vertices.resize(total.vertices);
   motion.triangles.resize(total.triangles);
   motion.tasks.resize(total.tasks);
-  parallel_for(checked.size(), threads, [&](size_t c) {
+  parallel_for(pool, checked.size(), [&](size_t c) {
     const Individual& d = all[checked[c]];
     const Offsets& o = offsets[c];
     std::copy(d.poses.begin(), d.poses.end(), motion.poses.begin() + static_cast<long>(o.poses));

@@ -168,7 +168,7 @@ void EnergyModel::set_shape_term(double ec, EnergyTerms& terms) const {
   terms.E = ls * (ec + terms.Ea) + (1.0 - ls) * terms.Ef;
 }
 
-void EnergyModel::add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms) const {
+void EnergyModel::add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms, double give_up_at) const {
   double ec = 0.0;
   for (int st = 0; st < 2; ++st) {
     const std::optional<ShapeDescriptor> covered = describe_covered(rasters[st]);
@@ -177,8 +177,9 @@ void EnergyModel::add_shape_term(const VisibilityRaster rasters[2], EnergyTerms&
     } catch (const Error&) {
       ec += 1.0;
     }
+    set_shape_term(ec, terms);
+    if (terms.E >= give_up_at) return;
   }
-  set_shape_term(ec, terms);
 }
 
 bool EnergyModel::give_up(EnergyTerms& terms, double give_up_at) {
@@ -196,7 +197,7 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
                                        visibility(layouts[1], options_.raster_mm, bounds_)};
   add_area_terms(area_counts(m, layouts, rasters, masks_), cell_area, terms);
   if (give_up(terms, give_up_at)) return terms;
-  add_shape_term(rasters, terms);
+  add_shape_term(rasters, terms, give_up_at);
   if (give_up(terms, give_up_at)) return terms;
   terms.collision_free = true;
   if (options_.check_collisions) {

@@ -31,7 +31,8 @@ struct GpuEvaluator::Impl {};
 GpuEvaluator::GpuEvaluator(const EnergyModel&) { throw Error("no GPU evaluation: " + gpu_unavailable_reason()); }
 GpuEvaluator::~GpuEvaluator() = default;
 
-std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanism*>&, double, unsigned) const {
+std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanism*>&, const std::vector<double>&,
+                                                unsigned) const {
   throw Error("no GPU evaluation: " + gpu_unavailable_reason());
 }
 

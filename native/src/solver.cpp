@@ -1,7 +1,6 @@
 #include "popup/solver.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -12,6 +11,7 @@
 
 #include "popup/error.h"
 #include "popup/motion.h"
+#include "popup/worker_pool.h"
 
 namespace popup {
 
@@ -102,6 +102,112 @@ constexpr double kNoBound = 1e300;
 
 struct Cancelled {};
 
+struct Candidate {
+  Configuration configuration;
+  Genes genes;
+  Score score;
+};
+
+// A design to evaluate, and the energy it must beat to matter (its
+// evaluation stops early otherwise).
+struct Trial {
+  const Configuration* configuration = nullptr;
+  Genes genes;
+  double bound = kNoBound;
+};
+
+// A (mu + lambda) evolution strategy over the genes in `active`, starting
+// from `start` (random where `randomise`), with a step size that widens on
+// success and narrows on failure. It goes a generation at a time, so that
+// several can share each batch of evaluations (small batches leave cores
+// idle), each drawing on its own random stream.
+class Evolution {
+ public:
+  Evolution(const Configuration& c, const Genes& start, std::vector<int> active, bool randomise, int lambda,
+            int generations, double sigma, std::uint64_t seed)
+      : configuration_(c), active_(std::move(active)), lambda_(lambda), mu_(std::max(2, lambda / 4)),
+        generations_(generations), sigma_(sigma), rng_(seed) {
+    for (int i = 0; i < lambda; ++i) {
+      Genes g = start;
+      if (randomise || i > 0)
+        for (int k : active_) g[k] = randomise ? uniform() : std::clamp(g[k] + normal(sigma_), 0.0, 1.0);
+      proposed_.push_back(std::move(g));
+    }
+  }
+
+  const Configuration& configuration() const { return configuration_; }
+  bool done() const { return proposed_.empty(); }
+  // What to evaluate next, and the bound: a child only matters if it beats
+  // the worst parent kept.
+  const std::vector<Genes>& proposed() const { return proposed_; }
+  double bound() const { return bound_; }
+
+  // The scores of what was proposed; proposes the next generation, if any.
+  void take(const std::vector<Score>& scores) {
+    if (population_.empty()) {
+      population_ = std::move(proposed_);
+      scores_ = scores;
+    } else {
+      int improved = 0;
+      for (size_t i = 0; i < scores.size(); ++i) improved += scores[i] < scores_[parent_of_[i]];
+      sigma_ *= improved * 5 > static_cast<int>(scores.size()) ? 1.25 : 0.8;
+      sigma_ = std::clamp(sigma_, 0.002, 0.5);
+      population_.insert(population_.end(), proposed_.begin(), proposed_.end());
+      scores_.insert(scores_.end(), scores.begin(), scores.end());
+    }
+    proposed_.clear();
+    parent_of_.clear();
+    if (++generation_ >= generations_) return;
+
+    std::vector<size_t> order(population_.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return scores_[a] < scores_[b]; });
+    std::vector<Genes> parents;
+    std::vector<Score> parent_scores;
+    for (int i = 0; i < mu_ && i < static_cast<int>(order.size()); ++i) {
+      parents.push_back(population_[order[i]]);
+      parent_scores.push_back(scores_[order[i]]);
+    }
+    for (int i = 0; i < lambda_ - mu_; ++i) {
+      const size_t p = pick(parents.size());
+      Genes g = parents[p];
+      if (uniform() < 0.3) {
+        const Genes& other = parents[pick(parents.size())];
+        for (int k : active_)
+          if (uniform() < 0.5) g[k] = other[k];
+      }
+      for (int k : active_)
+        if (uniform() < 0.5) g[k] = std::clamp(g[k] + normal(sigma_), 0.0, 1.0);
+      proposed_.push_back(std::move(g));
+      parent_of_.push_back(p);
+    }
+    const Score& worst = parent_scores.back();
+    bound_ = worst.tier == 0 ? worst.energy : kNoBound;
+    population_ = std::move(parents);
+    scores_ = std::move(parent_scores);
+  }
+
+  Candidate best() const {
+    const size_t i = static_cast<size_t>(std::min_element(scores_.begin(), scores_.end()) - scores_.begin());
+    return Candidate{configuration_, population_[i], scores_[i]};
+  }
+
+ private:
+  Configuration configuration_;
+  std::vector<int> active_;
+  int lambda_, mu_, generations_, generation_ = 0;
+  double sigma_;
+  std::mt19937_64 rng_;
+  std::vector<Genes> population_, proposed_;  // population_: the parents kept, once scored
+  std::vector<Score> scores_;
+  std::vector<size_t> parent_of_;  // of each proposed child
+  double bound_ = kNoBound;
+
+  double uniform() { return std::uniform_real_distribution<double>(0.0, 1.0)(rng_); }
+  double normal(double sigma) { return std::normal_distribution<double>(0.0, sigma)(rng_); }
+  size_t pick(size_t n) { return std::uniform_int_distribution<size_t>(0, n - 1)(rng_); }
+};
+
 class Search {
  public:
   Search(const Pattern& source, const Pattern& target, const SolveOptions& options, const ProgressCallback& progress)
@@ -111,6 +217,7 @@ class Search {
     final_model_ = std::make_unique<EnergyModel>(source, target, final_energy_options(options));
     space_ = search_space(source, target, options);
     threads_ = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    pool_ = std::make_unique<WorkerPool>(threads_);
     build_.constraint_samples = 61;
     // Auto stays on the CPU for now: measured on one H100 beside 16 cores, the
     // GPU path is no faster yet (native/cuda/NOTES.md), so it is taken only
@@ -138,12 +245,6 @@ class Search {
   }
 
  private:
-  struct Candidate {
-    Configuration configuration;
-    Genes genes;
-    Score score;
-  };
-
   SolveOptions options_;
   ProgressCallback progress_;
   Clock::time_point start_;
@@ -153,6 +254,7 @@ class Search {
   SearchSpace space_;
   BuildOptions build_;
   unsigned threads_ = 1;
+  std::unique_ptr<WorkerPool> pool_;
   long long evaluations_ = 0;
   long long budget_ = 1;  // evaluations planned so far
   double fraction_ = 0.0;
@@ -196,11 +298,10 @@ class Search {
     }
   }
 
-  Score evaluate_one(const Configuration& c, const Genes& genes, const EnergyModel& model, const BuildOptions& build,
-                     double bound) const {
+  Score evaluate_one(const Trial& trial) const {
     try {
-      const Mechanism m = build_mechanism(decode(c, genes, space_), build);
-      return score_of(model.evaluate(m, bound));
+      const Mechanism m = build_mechanism(decode(*trial.configuration, trial.genes, space_), build_);
+      return score_of(search_model_->evaluate(m, trial.bound));
     } catch (const std::exception&) {
       // Invalid parameters (popup::Error) or a failure deep inside a
       // library: either way this candidate is out, and the search goes on.
@@ -208,55 +309,50 @@ class Search {
     }
   }
 
-  // Runs work(i) for i in [begin, end) on every core.
-  template <typename Work>
-  void on_every_core(size_t begin, size_t end, const Work& work) const {
-    std::atomic<size_t> next{begin};
-    auto run = [&] {
-      for (size_t i = next++; i < end; i = next++) work(i);
-    };
-    std::vector<std::thread> pool;
-    for (unsigned t = 1; t < threads_ && t < end - begin; ++t) pool.emplace_back(run);
-    run();
-    for (std::thread& t : pool) t.join();
-  }
-
   // The GPU path: mechanisms built on every core, then the batch at once.
-  void evaluate_on_gpu(const Configuration& c, const std::vector<Genes>& batch, size_t begin, size_t end, double bound,
-                       std::vector<Score>& scores) const {
+  void evaluate_on_gpu(const std::vector<Trial>& trials, size_t begin, size_t end, std::vector<Score>& scores) const {
     std::vector<std::optional<Mechanism>> built(end - begin);
-    on_every_core(begin, end, [&](size_t i) {
+    pool_->run(end - begin, [&](size_t k) {
+      const Trial& t = trials[begin + k];
       try {
-        built[i - begin] = build_mechanism(decode(c, batch[i], space_), build_);
+        built[k] = build_mechanism(decode(*t.configuration, t.genes, space_), build_);
       } catch (const std::exception&) {
         // Invalid parameters: evaluated as invalid below.
       }
     });
     std::vector<const Mechanism*> mechanisms;
-    for (const std::optional<Mechanism>& m : built) mechanisms.push_back(m ? &*m : nullptr);
-    const std::vector<EnergyTerms> terms = gpu_->evaluate(mechanisms, bound, threads_);
+    std::vector<double> bounds;
+    for (size_t k = 0; k < built.size(); ++k) {
+      mechanisms.push_back(built[k] ? &*built[k] : nullptr);
+      bounds.push_back(trials[begin + k].bound);
+    }
+    const std::vector<EnergyTerms> terms = gpu_->evaluate(mechanisms, bounds, threads_);
     for (size_t i = begin; i < end; ++i) scores[i] = score_of(terms[i - begin]);
   }
 
-  // Evaluates a batch on every core (or the GPU), in chunks small enough to
-  // report progress and honour cancellation in time.
-  // Designs that cannot beat `bound` are only known to be no better.
-  std::vector<Score> evaluate(const Configuration& c, const std::vector<Genes>& batch, double bound = kNoBound) {
-    std::vector<Score> scores(batch.size());
+  // Evaluates the trials on every core (or the GPU), in chunks small enough
+  // to report progress and honour cancellation in time.
+  std::vector<Score> evaluate(const std::vector<Trial>& trials) {
+    std::vector<Score> scores(trials.size());
     // The GPU wants whole populations; a thousand take it well under a second.
     const size_t chunk = gpu_ ? 4096 : std::max<size_t>(8, 16 * threads_);
-    for (size_t begin = 0; begin < batch.size(); begin += chunk) {
-      const size_t end = std::min(batch.size(), begin + chunk);
+    for (size_t begin = 0; begin < trials.size(); begin += chunk) {
+      const size_t end = std::min(trials.size(), begin + chunk);
       if (gpu_)
-        evaluate_on_gpu(c, batch, begin, end, bound, scores);
+        evaluate_on_gpu(trials, begin, end, scores);
       else
-        on_every_core(begin, end,
-                      [&](size_t i) { scores[i] = evaluate_one(c, batch[i], *search_model_, build_, bound); });
+        pool_->run(end - begin, [&](size_t k) { scores[begin + k] = evaluate_one(trials[begin + k]); });
       evaluations_ += static_cast<long long>(end - begin);
-      for (size_t i = begin; i < end; ++i) note(c, batch[i], scores[i]);
+      for (size_t i = begin; i < end; ++i) note(*trials[i].configuration, trials[i].genes, scores[i]);
       report();
     }
     return scores;
+  }
+
+  std::vector<Score> evaluate(const Configuration& c, const std::vector<Genes>& batch) {
+    std::vector<Trial> trials;
+    for (const Genes& g : batch) trials.push_back(Trial{&c, g, kNoBound});
+    return evaluate(trials);
   }
 
   Genes random_genes(int n) {
@@ -265,59 +361,38 @@ class Search {
     return g;
   }
 
-  // (mu + lambda) evolution strategy over the genes in `active`, starting
-  // from `start` (random where `randomise`), with a step size that widens on
-  // success and narrows on failure.
-  Candidate evolve(const Configuration& c, Genes start, const std::vector<int>& active, bool randomise, int lambda,
-                   int generations, double sigma) {
-    std::vector<Genes> population;
-    for (int i = 0; i < lambda; ++i) {
-      Genes g = start;
-      if (randomise || i > 0)
-        for (int k : active) g[k] = randomise ? uniform() : std::clamp(g[k] + normal(sigma), 0.0, 1.0);
-      population.push_back(std::move(g));
-    }
-    std::vector<Score> scores = evaluate(c, population);
-    const int mu = std::max(2, lambda / 4);
-    for (int generation = 1; generation < generations; ++generation) {
-      std::vector<size_t> order(population.size());
-      for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-      std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return scores[a] < scores[b]; });
-      std::vector<Genes> parents;
-      std::vector<Score> parent_scores;
-      for (int i = 0; i < mu && i < static_cast<int>(order.size()); ++i) {
-        parents.push_back(population[order[i]]);
-        parent_scores.push_back(scores[order[i]]);
+  Evolution evolution(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
+                      int lambda, int generations, double sigma) {
+    return Evolution(c, start, active, randomise, lambda, generations, sigma, rng_());
+  }
+
+  // Runs the evolutions side by side: each generation of all of them is one batch.
+  std::vector<Candidate> evolve_together(std::vector<Evolution> evolutions) {
+    for (;;) {
+      std::vector<Trial> trials;
+      std::vector<size_t> first;  // each evolution's first trial
+      for (const Evolution& e : evolutions) {
+        first.push_back(trials.size());
+        for (const Genes& g : e.proposed()) trials.push_back(Trial{&e.configuration(), g, e.bound()});
       }
-      std::vector<Genes> children;
-      std::vector<size_t> child_parent;
-      for (int i = 0; i < lambda - mu; ++i) {
-        const size_t p = pick(parents.size());
-        Genes g = parents[p];
-        if (uniform() < 0.3) {
-          const Genes& other = parents[pick(parents.size())];
-          for (int k : active)
-            if (uniform() < 0.5) g[k] = other[k];
-        }
-        for (int k : active)
-          if (uniform() < 0.5) g[k] = std::clamp(g[k] + normal(sigma), 0.0, 1.0);
-        children.push_back(std::move(g));
-        child_parent.push_back(p);
-      }
-      // A child only matters if it beats the worst parent kept.
-      const Score& worst = parent_scores.back();
-      const std::vector<Score> child_scores = evaluate(c, children, worst.tier == 0 ? worst.energy : kNoBound);
-      int improved = 0;
-      for (size_t i = 0; i < children.size(); ++i) improved += child_scores[i] < parent_scores[child_parent[i]];
-      sigma *= improved * 5 > static_cast<int>(children.size()) ? 1.25 : 0.8;
-      sigma = std::clamp(sigma, 0.002, 0.5);
-      population = parents;
-      scores = parent_scores;
-      population.insert(population.end(), children.begin(), children.end());
-      scores.insert(scores.end(), child_scores.begin(), child_scores.end());
+      first.push_back(trials.size());
+      if (trials.empty()) break;
+      const std::vector<Score> scores = evaluate(trials);
+      for (size_t k = 0; k < evolutions.size(); ++k)
+        if (!evolutions[k].done())
+          evolutions[k].take(std::vector<Score>(scores.begin() + static_cast<long>(first[k]),
+                                                scores.begin() + static_cast<long>(first[k + 1])));
     }
-    const size_t best = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
-    return Candidate{c, population[best], scores[best]};
+    std::vector<Candidate> best;
+    for (const Evolution& e : evolutions) best.push_back(e.best());
+    return best;
+  }
+
+  Candidate evolve(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
+                   int lambda, int generations, double sigma) {
+    std::vector<Evolution> one;
+    one.push_back(evolution(c, start, active, randomise, lambda, generations, sigma));
+    return evolve_together(std::move(one)).front();
   }
 
   static std::vector<int> all_genes(const Configuration& c) {
@@ -329,48 +404,58 @@ class Search {
   void run_fast() {
     const int root_gens = options_.fast_root_generations;
     budget_ = options_.fast_evaluation_budget;
-    Candidate current;
+    std::vector<Evolution> roots;
     for (NodeType type : {NodeType::PM, NodeType::VM}) {
       Configuration c;
       c.nodes.push_back(NodeSpec{type, -1, LinkageKind::Root, 0, 0, 0, false, 0});
-      Candidate found = evolve(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true, 48, root_gens, 0.15);
-      if (current.configuration.nodes.empty() || found.score < current.score) current = found;
+      roots.push_back(evolution(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true, 48, root_gens, 0.15));
     }
+    Candidate current;
+    for (const Candidate& found : evolve_together(std::move(roots)))
+      if (current.configuration.nodes.empty() || found.score < current.score) current = found;
     current = evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 12, 0.05);
     // Grow while there is budget left (counted, not timed: same seed, same design).
     while (evaluations_ < options_.fast_evaluation_budget) {
-      std::vector<Configuration> options =
+      const std::vector<Configuration> options =
           expansions(current.configuration, options_.max_mechanisms, options_.max_extended, 6);
       if (options.empty()) break;
-      // Screen every way of growing the tree by one node on a few random placements.
-      std::vector<Candidate> screened;
-      for (const Configuration& c : options) {
-        const int n_new = gene_count(c.nodes.back());
-        std::vector<Genes> batch;
-        for (int s = 0; s < options_.fast_screen_samples; ++s) {
+      // Screen every way of growing the tree by one node on a few random
+      // placements, all in one batch. Growing only matters where it beats
+      // the tree as it is.
+      const size_t samples = static_cast<size_t>(options_.fast_screen_samples);
+      const double to_beat = current.score.tier == 0 ? current.score.energy : kNoBound;
+      std::vector<Trial> trials;
+      for (const Configuration& c : options)
+        for (size_t s = 0; s < samples; ++s) {
           Genes g = current.genes;
-          const Genes extra = random_genes(n_new);
+          const Genes extra = random_genes(gene_count(c.nodes.back()));
           g.insert(g.end(), extra.begin(), extra.end());
-          batch.push_back(std::move(g));
+          trials.push_back(Trial{&c, std::move(g), to_beat});
         }
-        // Growing only matters where it beats the tree as it is.
-        const std::vector<Score> scores = evaluate(c, batch, current.score.tier == 0 ? current.score.energy : kNoBound);
-        const size_t best = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
-        screened.push_back(Candidate{c, batch[best], scores[best]});
+      const std::vector<Score> scores = evaluate(trials);
+      std::vector<Candidate> screened;
+      for (size_t o = 0; o < options.size(); ++o) {
+        const auto first = scores.begin() + static_cast<long>(o * samples);
+        const size_t best = static_cast<size_t>(std::min_element(first, first + static_cast<long>(samples)) - scores.begin());
+        screened.push_back(Candidate{options[o], trials[best].genes, scores[best]});
       }
       std::stable_sort(screened.begin(), screened.end(),
                        [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
-      Candidate grown;
+      // The most promising refined side by side: the new node's genes first, then all.
+      std::vector<Evolution> new_genes, all;
       for (int i = 0; i < options_.fast_refine_candidates && i < static_cast<int>(screened.size()); ++i) {
         const Candidate& s = screened[i];
         if (s.score.tier == 2) break;
         std::vector<int> fresh;
         const int first = s.configuration.gene_count() - gene_count(s.configuration.nodes.back());
         for (int k = first; k < s.configuration.gene_count(); ++k) fresh.push_back(k);
-        Candidate refined = evolve(s.configuration, s.genes, fresh, false, 16, 10, 0.15);
-        refined = evolve(s.configuration, refined.genes, all_genes(s.configuration), false, 16, 6, 0.03);
-        if (grown.configuration.nodes.empty() || refined.score < grown.score) grown = refined;
+        new_genes.push_back(evolution(s.configuration, s.genes, fresh, false, 16, 10, 0.15));
       }
+      for (const Candidate& r : evolve_together(std::move(new_genes)))
+        all.push_back(evolution(r.configuration, r.genes, all_genes(r.configuration), false, 16, 6, 0.03));
+      Candidate grown;
+      for (const Candidate& r : evolve_together(std::move(all)))
+        if (grown.configuration.nodes.empty() || r.score < grown.score) grown = r;
       // A node must pay for itself: paper to cut and glue, and search time.
       const double worth = std::max(options_.fast_min_gain, 0.01 * current.score.energy);
       if (grown.configuration.nodes.empty() ||
@@ -523,9 +608,8 @@ class Search {
       if (static_cast<size_t>(std::count_if(checked.begin(), checked.end(), [](const auto& c) { return c.has_value(); })) >= wanted)
         break;
       const size_t end = std::min(ranked.size(), begin + threads_);
-      std::vector<std::thread> pool;
-      for (size_t i = begin; i < end; ++i)
-        pool.emplace_back([&, i] {
+      pool_->run(end - begin, [&](size_t k) {
+          const size_t i = begin + k;
           Solution s;
           s.configuration = ranked[i].configuration;
           s.genes = ranked[i].genes;
@@ -536,7 +620,6 @@ class Search {
           } catch (const std::exception&) {
           }
         });
-      for (std::thread& t : pool) t.join();
       const bool have_one = std::any_of(checked.begin(), checked.begin() + static_cast<long>(end),
                                         [](const auto& c) { return c.has_value(); });
       if (progress_ && !cancelled_) {

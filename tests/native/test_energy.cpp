@@ -122,6 +122,31 @@ TEST(Energy, StopsEarlyOnlyWhenTheBoundCannotBeBeaten) {
   EXPECT_DOUBLE_EQ(loose.E, full.E);
 }
 
+TEST(Energy, LeavesTheSecondOutlineOutWhenTheFirstReachesTheBound) {
+  const Fixture f(rectangle(-50, -40, 50, 40), rectangle(-50, -70, 50, 10), "bound");
+  const EnergyModel model(f.source, f.target, fine());
+  const Mechanism m = bare("pm_root");
+  const EnergyTerms full = model.evaluate(m);
+  ASSERT_TRUE(full.complete);
+  // The shape cost of the first flat state alone, as evaluate makes it.
+  FlatLayout layouts[2];
+  double cell_area = 0.0;
+  EnergyTerms unused;
+  ASSERT_TRUE(model.flat_layouts(m, layouts, cell_area, unused));
+  const VisibilityRaster first = visibility(layouts[0], model.options().raster_mm, model.grid_bounds());
+  const double first_cost = shape_context_cost(*model.describe_covered(first), model.pattern_descriptor(0));
+  ASSERT_LT(first_cost, full.Ec);
+  const double ls = model.options().shape_weight;
+  const double after_first = full.E - ls * (full.Ec - first_cost);
+  const EnergyTerms cut = model.evaluate(m, after_first);
+  EXPECT_FALSE(cut.complete);
+  EXPECT_DOUBLE_EQ(cut.Ec, first_cost);
+  EXPECT_NEAR(cut.E, after_first, 1e-12);
+  // A bound just above it lets the second state count.
+  const EnergyTerms on = model.evaluate(m, after_first + 1e-9);
+  EXPECT_DOUBLE_EQ(on.Ec, full.Ec);
+}
+
 TEST(Energy, DesignsLeavingThePicturesFrameAreInvalid) {
   // Small pictures: the 100 mm wide root reaches far outside their frame.
   const Fixture f(rectangle(-20, -20, 20, 20), rectangle(-20, -20, 20, 20), "small");

@@ -92,8 +92,9 @@ class EnergyModel {
   void add_area_terms(const AreaCounts& counts, double cell_area, EnergyTerms& terms) const;
   // Ec from the two rasters (only what they cover matters): per state the
   // descriptor of the covered outline (none when it is too thin to describe,
-  // which costs 1) matched against the pattern's.
-  void add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms) const;
+  // which costs 1) matched against the pattern's. The second state is left
+  // out when the first alone brings E to `give_up_at`.
+  void add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms, double give_up_at = 1e300) const;
   std::optional<ShapeDescriptor> describe_covered(const VisibilityRaster& raster) const;
   const ShapeDescriptor& pattern_descriptor(int state) const { return outlines_[state]; }
   void set_shape_term(double ec, EnergyTerms& terms) const;

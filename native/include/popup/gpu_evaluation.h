@@ -41,10 +41,16 @@ class GpuEvaluator {
   GpuEvaluator(const GpuEvaluator&) = delete;
   GpuEvaluator& operator=(const GpuEvaluator&) = delete;
 
-  // As model.evaluate(*batch[i], give_up_at) for each; a null entry is an
-  // invalid design. The CPU stages run on `threads` threads.
-  std::vector<EnergyTerms> evaluate(const std::vector<const Mechanism*>& batch, double give_up_at,
+  // As model.evaluate(*batch[i], give_up_at[i]) for each; a null entry is
+  // an invalid design. The CPU stages run on `threads` threads. One batch at
+  // a time: not for calls from several threads at once.
+  std::vector<EnergyTerms> evaluate(const std::vector<const Mechanism*>& batch, const std::vector<double>& give_up_at,
                                     unsigned threads) const;
+  // With one bound for all.
+  std::vector<EnergyTerms> evaluate(const std::vector<const Mechanism*>& batch, double give_up_at,
+                                    unsigned threads) const {
+    return evaluate(batch, std::vector<double>(batch.size(), give_up_at), threads);
+  }
   // The device, in words ("NVIDIA H100 80GB HBM3").
   std::string device_name() const;
 
