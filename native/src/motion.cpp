@@ -184,11 +184,14 @@ std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOpt
   while (refined && static_cast<int>(ts.size()) < options.max_samples) {
     refined = false;
     std::vector<double> next_t{ts.front()};
-    std::vector<std::vector<Vec3>> next_positions{positions.front()};
+    std::vector<std::vector<Vec3>> next_positions;
+    next_positions.reserve(2 * ts.size());
+    next_positions.push_back(std::move(positions.front()));
     std::vector<std::vector<Pose>> next_bodies;
-    if (poses) next_bodies.push_back(bodies.front());
+    if (poses) next_bodies.push_back(std::move(bodies.front()));
     for (size_t i = 0; i + 1 < ts.size(); ++i) {
-      if (max_displacement(positions[i], positions[i + 1]) > options.max_step_mm &&
+      // positions[i] has moved on already: next_positions.back() holds it.
+      if (max_displacement(next_positions.back(), positions[i + 1]) > options.max_step_mm &&
           static_cast<int>(ts.size() + next_t.size()) < 2 * options.max_samples) {
         const double mid = 0.5 * (ts[i] + ts[i + 1]);
         next_t.push_back(mid);
@@ -197,8 +200,8 @@ std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOpt
         refined = true;
       }
       next_t.push_back(ts[i + 1]);
-      next_positions.push_back(positions[i + 1]);
-      if (poses) next_bodies.push_back(bodies[i + 1]);
+      next_positions.push_back(std::move(positions[i + 1]));
+      if (poses) next_bodies.push_back(std::move(bodies[i + 1]));
     }
     ts.swap(next_t);
     positions.swap(next_positions);
