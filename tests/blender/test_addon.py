@@ -454,7 +454,7 @@ def test_resimulate_refuses_a_broken_hinge(popup, fresh_scene):
     obj = _patch_hinged_to_ground(popup, design)
     before = popup.popup.design
     vertex = next(v for v in obj.data.vertices if abs(v.co.y) < 1e-7)
-    vertex.co.y += 0.005  # a hinge end moved 5 mm off its hinge
+    vertex.co.y -= 0.005  # a hinge end moved 5 mm off its hinge, away from the patch (no self-crossing)
     message = operator_error(bpy.ops.popup.resimulate)
     assert "hinge" in message
     assert popup.popup.design == before
