@@ -3,7 +3,7 @@ video and the blueprint out.
 
     blender -b --python-exit-code 1 --python addon/popup_cli.py -- SOURCE TARGET --out DIR
         [--preset fast|paper] [--seed N] [--max-mechanisms N] [--max-extended N]
-        [--ground-collision] [--page-size WxH] [--threads N] [--time-limit S]
+        [--ground-collision] [--page-size WxH] [--threads N] [--device auto|cpu|cuda] [--time-limit S]
         [--frames N] [--resolution WxH] [--engine cycles|eevee|workbench] [--samples N]
         [--thickness MM] [--dpi N]
 
@@ -54,6 +54,8 @@ def arguments(argv):
     parser.add_argument("--ground-collision", action="store_true")
     parser.add_argument("--page-size", type=size, default=(210.0, 210.0), help="mm, WxH")
     parser.add_argument("--threads", type=in_range(int, 0, 256), default=0)
+    parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto",
+                        help="where the search is evaluated (cuda: the GPU, with a module built for it)")
     parser.add_argument("--time-limit", type=in_range(float, 0, 1e6), default=0.0)
     parser.add_argument("--frames", type=in_range(int, 2, 100000), default=48)
     parser.add_argument("--resolution", type=size, default=(640, 480))
@@ -106,7 +108,7 @@ def main(argv):
 
     print("popup: designing %s -> %s" % (args.source, args.target), flush=True)
     progress = pipeline.Progress(echo=True)
-    design_text = pipeline.solve(nat, pipeline.solve_arguments(settings), progress)
+    design_text = pipeline.solve(nat, pipeline.solve_arguments(settings, args.device), progress)
     print("popup: painting the faces at %d dpi" % args.dpi, flush=True)
     design = pipeline.paint(nat, design_text, out, args.dpi)
     root = pipeline.build(scene, nat, design, out, args.thickness, name="Pop-up")

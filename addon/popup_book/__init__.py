@@ -15,9 +15,9 @@ bl_info = {
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bake, operators, panel, properties
+from . import bake, operators, panel, preferences, properties
 
-_classes = operators.classes + panel.classes
+_classes = preferences.classes + operators.classes + panel.classes
 
 
 @persistent

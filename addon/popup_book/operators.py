@@ -8,7 +8,7 @@ import traceback
 import bpy
 from bpy.props import IntProperty
 
-from . import bake, native, pipeline, render, scene as popup_scene
+from . import bake, native, pipeline, preferences, render, scene as popup_scene
 
 
 def _message(error):
@@ -85,7 +85,7 @@ class POPUP_OT_generate(bpy.types.Operator):
     def execute(self, context):
         """The synchronous path (headless, or called from a script): prints progress."""
         nat = native.require()
-        arguments = pipeline.solve_arguments(context.scene.popup)
+        arguments = pipeline.solve_arguments(context.scene.popup, preferences.device())
         progress = pipeline.Progress(echo=True)
         design_text = pipeline.solve(nat, arguments, progress)
         return self._finish(context, design_text, progress)
@@ -99,7 +99,7 @@ class POPUP_OT_generate(bpy.types.Operator):
     def _start(self, context):
         global _running
         native.require()
-        _running = SolveJob(pipeline.solve_arguments(context.scene.popup))
+        _running = SolveJob(pipeline.solve_arguments(context.scene.popup, preferences.device()))
         _running.start()
         wm = context.window_manager
         wm.popup_progress.running = True

@@ -9,8 +9,9 @@ import bpy
 from . import bake, scene as popup_scene
 
 
-def solve_arguments(settings):
-    """The solver's arguments from the panel's settings, the pictures checked first."""
+def solve_arguments(settings, device="auto"):
+    """The solver's arguments from the panel's settings and the device (auto,
+    cpu or cuda), the pictures checked first."""
     source, target = bpy.path.abspath(settings.source), bpy.path.abspath(settings.target)
     for label, path in (("source", source), ("target", target)):
         if not path.strip():
@@ -20,7 +21,8 @@ def solve_arguments(settings):
     return dict(source=source, target=target, preset=settings.preset, seed=settings.seed,
                 max_mechanisms=settings.max_mechanisms, max_extended=settings.max_extended,
                 ground_collision=settings.ground_collision, page_width=settings.page_width,
-                page_height=settings.page_height, threads=settings.threads, time_limit=settings.time_limit)
+                page_height=settings.page_height, threads=settings.threads, time_limit=settings.time_limit,
+                device=device)
 
 
 class Progress:

@@ -220,5 +220,7 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("paper") = "a4", py::arg("dpi") = 300,
         "Writes the printable blueprint of a design file (PDF, and SVG when svg_path is given); returns "
         "{pages, pieces, sheets, assembly_pages, paper, pdf, svg}.");
+  m.def("gpu_unavailable_reason", &popup::gpu_unavailable_reason,
+        "Empty when solve(device='cuda') can use a GPU; otherwise why not, for the user.");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");
 }

@@ -562,3 +562,25 @@ def test_an_example_design_with_every_kind_of_part(native, fresh_scene, tmp_path
     for obj in objects.values():  # unpainted: a plain colour each side, still two-sided
         nodes = obj.material_slots[0].material.node_tree.nodes
         assert "Backfacing mix" in nodes and not any(n.bl_idname == "ShaderNodeTexImage" for n in nodes)
+
+
+def test_device_preference_reaches_the_solver(fresh_scene, pictures, native):
+    """Auto by default; CUDA in a build without it fails Generate with the
+    reason and leaves the scene as it was; CPU generates."""
+    from popup_book import preferences
+    prefs = bpy.context.preferences.addons["popup_book"].preferences
+    assert prefs.device == "auto" and preferences.device() == "auto"
+    set_generate_settings(fresh_scene, *pictures)
+    why_not = native.gpu_unavailable_reason()
+    try:
+        prefs.device = "cuda"
+        if why_not:
+            message = operator_error(bpy.ops.popup.generate)
+            assert "no GPU evaluation" in message and why_not in message
+            assert not [o for o in fresh_scene.objects if o.popup.is_root]
+        prefs.device = "cpu"
+        assert bpy.ops.popup.generate() == {"FINISHED"}
+        root = next(o for o in fresh_scene.objects if o.popup.is_root)
+        assert json.loads(root.popup.design)["solve"]["device"] == "cpu"
+    finally:
+        prefs.device = "auto"
