@@ -220,3 +220,13 @@ def test_paint_refuses_what_it_cannot_paint(solved, cli, tmp_path):
     gone = run_cli(cli, "paint", tmp_path / "moved.json", "-o", out)
     assert gone.returncode == 1 and "gone.png" in gone.stderr
     assert not out.exists()
+
+
+def test_the_module_says_whether_a_gpu_can_be_used(native):
+    why_not = native.gpu_unavailable_reason()
+    if not why_not:
+        pytest.skip("this build evaluates on a GPU here: nothing is missing")
+    with pytest.raises(native.PopupError) as failure:
+        native.solve(str(PICTURES / "disk.png"), str(PICTURES / "triangle.png"), max_mechanisms=1, max_extended=0,
+                     device="cuda")
+    assert why_not in str(failure.value)
