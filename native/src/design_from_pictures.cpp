@@ -46,6 +46,7 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   design.solve = {{"preset", to_string(o.preset)},
                   {"configuration", best.configuration.describe()},
                   {"evaluations", stats.evaluations},
+                  {"repeats", stats.repeats},
                   {"seconds", stats.seconds},
                   {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
                   {"configurations", stats.configurations},

@@ -238,6 +238,7 @@ class Search {
     result.stats.timed_out = timed_out_;
     result.solutions = finalise();
     result.stats.evaluations = evaluations_;
+    result.stats.repeats = repeats_;
     result.stats.configurations = static_cast<int>(archive_.size());
     result.stats.seconds = elapsed();
     result.stats.device = gpu_ ? Device::Cuda : Device::Cpu;
@@ -256,7 +257,8 @@ class Search {
   unsigned threads_ = 1;
   std::unique_ptr<WorkerPool> pool_;
   long long evaluations_ = 0;
-  long long budget_ = 1;  // evaluations planned so far
+  long long repeats_ = 0;  // designs scored as an identical one evaluated before
+  long long budget_ = 1;   // designs planned to be scored so far
   double fraction_ = 0.0;
   bool cancelled_ = false, timed_out_ = false;
   // The best design of every configuration searched, and the best overall.
@@ -276,7 +278,7 @@ class Search {
   }
 
   void report() {
-    const double fraction_by_work = std::min(1.0, static_cast<double>(evaluations_) / static_cast<double>(budget_));
+    const double fraction_by_work = std::min(1.0, static_cast<double>(evaluations_ + repeats_) / static_cast<double>(budget_));
     const double fraction_by_time = options_.time_limit_s > 0 ? std::min(1.0, elapsed() / options_.time_limit_s) : 0.0;
     // The plan grows as the search goes (more configurations, a last polish):
     // never report going backwards.
@@ -353,6 +355,24 @@ class Search {
     std::vector<Trial> trials;
     for (const Genes& g : batch) trials.push_back(Trial{&c, g, kNoBound});
     return evaluate(trials);
+  }
+
+  // The GA's children are often exact copies of a parent (neither crossed
+  // nor mutated: 42% at the published rates), so each distinct genome is
+  // evaluated once and its score reused; the results are the same.
+  std::vector<Score> evaluate_distinct(const Configuration& c, const std::vector<Genes>& population,
+                                       std::map<Genes, Score>& known) {
+    std::vector<Genes> fresh;
+    std::set<Genes> queued;
+    for (const Genes& g : population)
+      if (!known.count(g) && queued.insert(g).second) fresh.push_back(g);
+    const std::vector<Score> fresh_scores = evaluate(c, fresh);
+    for (size_t i = 0; i < fresh.size(); ++i) known.emplace(fresh[i], fresh_scores[i]);
+    repeats_ += static_cast<long long>(population.size() - fresh.size());
+    std::vector<Score> scores;
+    scores.reserve(population.size());
+    for (const Genes& g : population) scores.push_back(known.at(g));
+    return scores;
   }
 
   Genes random_genes(int n) {
@@ -497,13 +517,14 @@ class Search {
     std::vector<bool> frozen(static_cast<size_t>(n), false);
     Candidate best;
     for (int run = 0; run < options_.ga_runs; ++run) {
+      std::map<Genes, Score> known;  // every genome of this run evaluated so far
       std::vector<Genes> population;
       for (int i = 0; i < options_.ga_population; ++i) {
         Genes g = random_genes(n);
         for (int k = 0; k < n; ++k) g[k] = frozen[k] && !best.genes.empty() ? best.genes[k] : quantise(g[k]);
         population.push_back(std::move(g));
       }
-      std::vector<Score> scores = evaluate(c, population);
+      std::vector<Score> scores = evaluate_distinct(c, population, known);
       for (int generation = 1; generation < options_.ga_generations; ++generation) {
         auto tournament = [&]() -> const Genes& {
           const size_t a = pick(population.size());
@@ -526,7 +547,7 @@ class Search {
         }
         next.resize(static_cast<size_t>(options_.ga_population));
         population = std::move(next);
-        scores = evaluate(c, population);
+        scores = evaluate_distinct(c, population, known);
       }
       const size_t i = static_cast<size_t>(std::min_element(scores.begin(), scores.end()) - scores.begin());
       if (best.genes.empty() || scores[i] < best.score) best = Candidate{c, population[i], scores[i]};
@@ -539,9 +560,11 @@ class Search {
   // (patches that flip) or hidden under other patches (patches that do
   // not). The genes that place good vertices are frozen.
   void freeze_good_vertices(const Configuration& c, const Genes& genes, std::vector<bool>& frozen) const {
+    LinkageTree tree;
     Mechanism m;
     try {
-      m = build_mechanism(decode(c, genes, space_), build_);
+      tree = decode(c, genes, space_);
+      m = build_mechanism(tree, build_);
     } catch (const Error&) {
       return;
     }
@@ -571,7 +594,7 @@ class Search {
           int patch = -1;
           for (const Patch& p : m.patches)
             if (p.node == static_cast<int>(i)) patch = p.id;
-          const std::vector<double>& params = decode(c, genes, space_).nodes[i].parameters;
+          const std::vector<double>& params = tree.nodes[i].parameters;
           if (patch >= 0 && good(Vec2(params[2 * v], params[2 * v + 1]), patch))
             frozen[offsets[i] + 2 * v] = frozen[offsets[i] + 2 * v + 1] = true;
         }

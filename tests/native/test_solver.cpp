@@ -154,11 +154,22 @@ TEST(Solver, PaperPresetRunsThePublishedGeneticAlgorithm) {
   o.max_mechanisms = 1;
   o.max_extended = 1;
   const SolveResult r = solve(pictures().disk, pictures().triangle, o);
-  // Roots first, then every one-node larger tree: each gets runs x generations x population.
-  EXPECT_EQ(r.stats.evaluations % (2 * 3 * 24), 0);
+  // Roots first, then every one-node larger tree: each gets runs x generations x population,
+  // the copies of a genome already evaluated scored from it.
+  EXPECT_EQ((r.stats.evaluations + r.stats.repeats) % (2 * 3 * 24), 0);
+  EXPECT_GT(r.stats.repeats, 0);
   EXPECT_GE(r.stats.configurations, 2);
   ASSERT_FALSE(r.solutions.empty());
   EXPECT_TRUE(r.solutions.front().energy.collision_free);
+  // Deterministic too (the good-vertex freezing included), whatever the threads.
+  o.threads = o.threads == 1 ? 2 : 1;
+  const SolveResult again = solve(pictures().disk, pictures().triangle, o);
+  EXPECT_EQ(again.stats.evaluations, r.stats.evaluations);
+  ASSERT_EQ(again.solutions.size(), r.solutions.size());
+  for (size_t i = 0; i < r.solutions.size(); ++i) {
+    EXPECT_EQ(again.solutions[i].tree.encode(), r.solutions[i].tree.encode());
+    EXPECT_DOUBLE_EQ(again.solutions[i].energy.E, r.solutions[i].energy.E);
+  }
 }
 
 TEST(SearchSpace, RandomGenesMostlyDecodeIntoValidDesigns) {

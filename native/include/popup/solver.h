@@ -87,7 +87,8 @@ struct Solution {
 };
 
 struct SolveStats {
-  long long evaluations = 0;
+  long long evaluations = 0;  // energy evaluations run
+  long long repeats = 0;      // designs scored as an identical one evaluated before (the GA's copies)
   double seconds = 0.0;
   int configurations = 0;  // configurations searched
   Device device = Device::Cpu;  // what evaluated the search
