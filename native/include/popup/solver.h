@@ -6,13 +6,16 @@
 // population, Gaussian mutation, single-point crossover, tournament
 // selection; 10 runs x 50 generations x 1000 individuals, crossover 0.4,
 // mutation 0.3) with the greedy acceleration that fixes good vertices
-// between runs.
+// between runs. A genome met again within a run (a child neither crossed
+// nor mutated) keeps the score it got: evaluated once, the same result.
 //
 // Preset `fast` (the default) grows the tree instead of enumerating it: the
 // best root first, then one node at a time, each candidate screened on a
 // few random placements and only the most promising refined by an
 // evolution strategy over the new node's genes and then over all of them;
-// it stops when no node improves the energy. Collisions are checked on a
+// it stops when no node improves the energy. The screening of all
+// candidates is one batch and the refinements run side by side, so that
+// many cores have enough to do. Collisions are checked on a
 // coarse sampling while searching and on the fine one for the designs
 // reported, which carry the real energy of the real mechanism.
 //
