@@ -7,7 +7,7 @@ from bpy.props import EnumProperty
 
 from . import native
 
-DEVICES = [("auto", "Auto", "The fastest one here: the CPU for now (the GPU path is not faster yet)"),
+DEVICES = [("auto", "Auto", "A CUDA GPU for the Paper preset where one can be used, the CPU otherwise"),
            ("cpu", "CPU", "Every core of this computer"),
            ("cuda", "CUDA GPU", "An NVIDIA GPU; needs a native module built with POPUP_CUDA=ON")]
 

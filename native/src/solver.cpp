@@ -219,10 +219,19 @@ class Search {
     threads_ = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     pool_ = std::make_unique<WorkerPool>(threads_);
     build_.constraint_samples = 61;
-    // Auto stays on the CPU for now: measured on one H100 beside 16 cores, the
-    // GPU path is no faster yet (native/cuda/NOTES.md), so it is taken only
-    // when asked for.
-    if (options.device == Device::Cuda) gpu_ = std::make_unique<GpuEvaluator>(*search_model_);
+    // Auto takes the GPU only where it was measured faster (native/cuda/
+    // NOTES.md, one H100 beside 16 cores): the paper preset's populations.
+    // The fast preset's batches are too small to pay for the transfers.
+    if (options.device == Device::Cuda) {
+      gpu_ = std::make_unique<GpuEvaluator>(*search_model_);
+    } else if (options.device == Device::Auto && options.preset == Preset::Paper &&
+               gpu_unavailable_reason().empty()) {
+      try {
+        gpu_ = std::make_unique<GpuEvaluator>(*search_model_);
+      } catch (const Error&) {
+        // The device went away or is out of memory: the CPU does it all.
+      }
+    }
   }
 
   SolveResult run() {

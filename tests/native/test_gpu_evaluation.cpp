@@ -70,6 +70,27 @@ TEST(GpuEvaluation, SolverSaysWhyWhenTheGpuIsMissing) {
   EXPECT_NE(message.find(why), std::string::npos) << message;
 }
 
+TEST(GpuEvaluation, AutoTakesTheGpuForThePaperPresetOnlyWhereOneCanBeUsed) {
+  const std::string pictures = std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/";
+  Pattern source = load_pattern(pictures + "disk.png"), target = load_pattern(pictures + "triangle.png");
+  place_on_page(source, target, PageOptions{});
+  const Device gpu_if_any = gpu_unavailable_reason().empty() ? Device::Cuda : Device::Cpu;
+  SolveOptions paper;
+  paper.preset = Preset::Paper;
+  paper.max_mechanisms = 1;
+  paper.max_extended = 0;
+  paper.ga_runs = 1;
+  paper.ga_generations = 2;
+  paper.ga_population = 16;
+  EXPECT_EQ(solve(source, target, paper).stats.device, gpu_if_any);
+  SolveOptions fast;
+  fast.max_mechanisms = 1;
+  fast.max_extended = 0;
+  fast.fast_root_generations = 2;
+  fast.fast_evaluation_budget = 100;
+  EXPECT_EQ(solve(source, target, fast).stats.device, Device::Cpu);
+}
+
 TEST(GpuEvaluation, DeviceNames) {
   EXPECT_EQ(device_from_string("auto"), Device::Auto);
   EXPECT_EQ(device_from_string("cpu"), Device::Cpu);

@@ -40,7 +40,7 @@ def test_solve_writes_a_checked_design(solved, cli):
     stats = design["solve"]
     assert stats["evaluations"] > 100 and stats["preset"] == "fast"
     assert stats["cancelled"] is False
-    assert stats["device"] == "cpu"  # auto stays on the CPU
+    assert stats["device"] == "cpu"  # auto keeps the fast preset on the CPU
     assert run_cli(cli, "check", out).returncode == 0
 
 

@@ -50,9 +50,9 @@ struct SolveOptions {
   int threads = 0;            // 0: every core
   // Where the search's energy is evaluated: cuda on the GPU
   // (gpu_evaluation.h; fails, saying why, without CUDA or a device), cpu on
-  // every core. Auto is the CPU for now, since the GPU path is not faster
-  // yet (native/cuda/NOTES.md). The reported designs' energy is always the
-  // CPU's.
+  // every core. Auto is the GPU for the paper preset where one can be used
+  // (1.1 to 1.4 times the 16 cores beside an H100, native/cuda/NOTES.md) and
+  // the CPU otherwise. The reported designs' energy is always the CPU's.
   Device device = Device::Auto;
   double time_limit_s = 0.0;  // 0: none
   int alternatives = 3;       // designs returned, ranked: 1..20
