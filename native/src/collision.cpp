@@ -116,17 +116,18 @@ struct PosedTriangle {
   Vec3 normal;
 };
 
-// True when the triangle lies strictly on one side of the plane (by more
-// than rounding): then no edge of it meets that plane, nor any edge in the
-// plane meets it.
-bool off_plane(const Triangle& t, const Vec3& normal, const Vec3& on_plane) {
-  constexpr double kRoundingMm = 1e-9;
+// True when the triangle lies on one side of the plane, farther from it
+// than `margin`: then no edge of it meets that plane, nor any edge in the
+// plane meets it, and (margin being the touch tolerance) the two are not
+// coplanar either.
+bool off_plane(const Triangle& t, const Vec3& normal, const Vec3& on_plane, double margin) {
   const double d0 = normal.dot(t[0] - on_plane), d1 = normal.dot(t[1] - on_plane), d2 = normal.dot(t[2] - on_plane);
-  return std::min({d0, d1, d2}) > kRoundingMm || std::max({d0, d1, d2}) < -kRoundingMm;
+  return std::min({d0, d1, d2}) > margin || std::max({d0, d1, d2}) < -margin;
 }
 
 bool triangles_cross(const PosedTriangle& a, const PosedTriangle& b, double tolerance) {
-  if (off_plane(b.corners, a.normal, a.corners[0]) || off_plane(a.corners, b.normal, b.corners[0])) return false;
+  if (off_plane(b.corners, a.normal, a.corners[0], tolerance) || off_plane(a.corners, b.normal, b.corners[0], tolerance))
+    return false;
   if (a.normal.cross(b.normal).norm() < 1e-9 && std::abs(a.normal.dot(b.corners[0] - a.corners[0])) < tolerance)
     return coplanar_overlap(a.corners, b.corners, a.normal);
   for (int k = 0; k < 3; ++k) {
