@@ -17,6 +17,7 @@
 #include "popup/error.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
+#include "popup/worker_pool.h"
 
 namespace {
 
@@ -57,17 +58,12 @@ double rate(const EnergyModel& model, const GpuEvaluator* gpu, const std::vector
     for (const auto& m : designs) batch.push_back(m ? &*m : nullptr);
     gpu->evaluate(batch, 1e300, threads);
   } else {
-    std::atomic<size_t> next{0};
-    auto work = [&] {
-      for (size_t i = next++; i < designs.size(); i = next++) try {
-          if (designs[i]) model.evaluate(*designs[i]);
-        } catch (const std::exception&) {
-        }
-    };
-    std::vector<std::thread> pool;
-    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
+    WorkerPool(threads).run(designs.size(), [&](size_t i) {
+      try {
+        if (designs[i]) model.evaluate(*designs[i]);
+      } catch (const std::exception&) {
+      }
+    });
   }
   return static_cast<double>(genes.size()) / seconds_since(start);
 }

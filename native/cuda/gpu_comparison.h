@@ -16,15 +16,14 @@
 #pragma once
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <optional>
 #include <random>
-#include <thread>
 #include <vector>
 
 #include "popup/gpu_evaluation.h"
 #include "popup/solver.h"
+#include "popup/worker_pool.h"
 
 namespace popup::gpu_check {
 
@@ -65,17 +64,12 @@ inline std::vector<std::optional<Mechanism>> build_designs(const std::vector<Con
   std::vector<std::optional<Mechanism>> built(genes.size());
   BuildOptions build;
   build.constraint_samples = 61;  // as the search builds them
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t i = next++; i < genes.size(); i = next++) try {
-        built[i] = build_mechanism(decode(configurations[i], genes[i], space), build);
-      } catch (const std::exception&) {
-      }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  WorkerPool(threads).run(genes.size(), [&](size_t i) {
+    try {
+      built[i] = build_mechanism(decode(configurations[i], genes[i], space), build);
+    } catch (const std::exception&) {
+    }
+  });
   return built;
 }
 
@@ -135,27 +129,20 @@ inline Designs sample_designs(const EnergyModel& model, const SearchSpace& space
 inline Agreement compare(const EnergyModel& model, const GpuEvaluator& gpu,
                          const std::vector<std::optional<Mechanism>>& designs, double give_up_at, unsigned threads) {
   std::vector<EnergyTerms> cpu(designs.size());
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t i = next++; i < designs.size(); i = next++) {
-      if (!designs[i]) {
-        cpu[i].valid = false;
-        cpu[i].E = kInvalidEnergy;
-        continue;
-      }
-      try {
-        cpu[i] = model.evaluate(*designs[i], give_up_at);
-      } catch (const std::exception&) {
-        cpu[i] = EnergyTerms{};
-        cpu[i].valid = false;
-        cpu[i].E = kInvalidEnergy;
-      }
+  WorkerPool(threads).run(designs.size(), [&](size_t i) {
+    if (!designs[i]) {
+      cpu[i].valid = false;
+      cpu[i].E = kInvalidEnergy;
+      return;
     }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+    try {
+      cpu[i] = model.evaluate(*designs[i], give_up_at);
+    } catch (const std::exception&) {
+      cpu[i] = EnergyTerms{};
+      cpu[i].valid = false;
+      cpu[i].E = kInvalidEnergy;
+    }
+  });
   std::vector<const Mechanism*> batch;
   for (const std::optional<Mechanism>& m : designs) batch.push_back(m ? &*m : nullptr);
   const std::vector<EnergyTerms> gpu_terms = gpu.evaluate(batch, give_up_at, threads);
