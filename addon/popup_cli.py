@@ -51,7 +51,10 @@ def arguments(argv):
     parser.add_argument("--seed", type=in_range(int, 0, 2 ** 63), default=1)
     parser.add_argument("--max-mechanisms", type=in_range(int, 1, 5), default=3)
     parser.add_argument("--max-extended", type=in_range(int, 0, 12), default=6)
-    parser.add_argument("--ground-collision", action="store_true")
+    parser.add_argument("--ground-collision", dest="ground_collision", action="store_true", default=True,
+                        help="the page is an obstacle (the default)")
+    parser.add_argument("--no-ground-collision", dest="ground_collision", action="store_false",
+                        help="parts may swing below the ground (a free-standing piece)")
     parser.add_argument("--page-size", type=size, default=(210.0, 210.0), help="mm, WxH")
     parser.add_argument("--threads", type=in_range(int, 0, 256), default=0)
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto",

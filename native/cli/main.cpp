@@ -65,7 +65,9 @@ constexpr const char* kSolveUsage =
     "  --seed N                random seed (default 1): same seed, same design\n"
     "  --max-mechanisms N      basic mechanisms, 1..5 (default 5)\n"
     "  --max-extended N        extended patches, 0..12 (default 12)\n"
-    "  --ground-collision      the page is an obstacle (pop-ups inside a book)\n"
+    "  --no-ground-collision   parts may swing below the ground (a free-standing\n"
+    "                          piece); by default the page is an obstacle, as it\n"
+    "                          is for a pop-up glued into a book\n"
     "  --page-size WxH         page in mm (default 210x210)\n"
     "  --threads N             worker threads (default: every core)\n"
     "  --device auto|cpu|cuda  where the search is evaluated: cuda on the GPU\n"
@@ -239,7 +241,7 @@ int solve_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv,
                                {"-o", "--output", "--preset", "--seed", "--max-mechanisms", "--max-extended",
                                 "--page-size", "--threads", "--device", "--time-limit", "--alternatives"},
-                               kSolveUsage, {"--ground-collision", "--no-refine"});
+                               kSolveUsage, {"--ground-collision", "--no-ground-collision", "--no-refine"});
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
   const std::string out = output_path(args, "solve needs -o DESIGN.json");
   auto flag = [&](const char* name) { return args.flags.count(name) ? args.flags.at(name) : std::string(); };
@@ -262,7 +264,9 @@ int solve_command(int argc, char** argv) {
   }
   if (!flag("--alternatives").empty()) options.alternatives = whole_number("--alternatives", flag("--alternatives"), 1, 20);
   if (!flag("--time-limit").empty()) options.time_limit_s = positive_number("--time-limit", flag("--time-limit"));
-  options.ground_collision = args.flags.count("--ground-collision") > 0;
+  if (args.flags.count("--ground-collision") && args.flags.count("--no-ground-collision"))
+    throw UsageError{"--ground-collision and --no-ground-collision contradict each other"};
+  options.ground_collision = args.flags.count("--no-ground-collision") == 0;
   request.refine = args.flags.count("--no-refine") == 0;
   if (!flag("--page-size").empty()) page_size(flag("--page-size"), request.page.width_mm, request.page.height_mm);
 

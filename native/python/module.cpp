@@ -206,7 +206,7 @@ PYBIND11_MODULE(_popup_native, m) {
   m.def("check", &check, py::arg("design_json"), py::arg("ground_collision") = py::none(),
         py::arg("max_step_mm") = 0.1, "Degrees of freedom, kinematic invariants and collisions, as JSON text.");
   m.def("solve", &solve, py::arg("source"), py::arg("target"), py::arg("preset") = "fast", py::arg("seed") = 1,
-        py::arg("max_mechanisms") = 5, py::arg("max_extended") = 12, py::arg("ground_collision") = false,
+        py::arg("max_mechanisms") = 5, py::arg("max_extended") = 12, py::arg("ground_collision") = true,
         py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
         py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("refine") = true,
         py::arg("progress") = py::none(), py::arg("device") = "auto",

@@ -46,7 +46,9 @@ struct SolveOptions {
   std::uint64_t seed = 1;
   int max_mechanisms = 5;  // basic mechanisms (PM, VM, SM): 1..5
   int max_extended = 12;   // extended patches: 0..12
-  bool ground_collision = false;
+  // The page is an obstacle: nothing swings below the ground, which is glued
+  // onto a book page. Off only for free-standing pieces.
+  bool ground_collision = true;
   int threads = 0;            // 0: every core
   // Where the search's energy is evaluated: cuda on the GPU
   // (gpu_evaluation.h; fails, saying why, without CUDA or a device), cpu on
