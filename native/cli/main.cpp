@@ -1,6 +1,7 @@
 // popup-book: the command line over the solver.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
@@ -181,6 +182,14 @@ int simulate_command(int argc, char** argv) {
 
 const char* verdict(bool ok) { return ok ? "ok" : "FAIL"; }
 
+// What a reader sees of each flat state, as solve and check print it.
+void print_fidelity(const popup::Fidelity& f) {
+  for (int s = 0; s < 2; ++s)
+    std::printf("%s state: IoU %.3f with the %s picture; %.0f%% of the paper seen is outside it, %.0f%% of it is bare\n",
+                s == 0 ? "first" : "second", f.iou[s], s == 0 ? "source" : "target", 100.0 * f.redundant_share[s],
+                100.0 * f.unrepresented_share[s]);
+}
+
 int check_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"--ground-collision", "--max-step"}, kCheckUsage);
   if (args.positional.size() != 1) throw UsageError{"check takes one design file"};
@@ -225,6 +234,16 @@ int check_command(int argc, char** argv) {
             << verdict(report.collision_free) << "\n"
             << report.describe(m);
   ok = ok && report.collision_free;
+  // Fidelity is what a reader sees, not a check of the mechanism: it is
+  // printed, never failed.
+  try {
+    const auto [source, target] = popup::design_pictures(
+        design, std::filesystem::absolute(args.positional[0]).parent_path().string());
+    std::cout << std::flush;
+    print_fidelity(popup::fidelity(m, source, target));
+  } catch (const popup::Error& e) {
+    std::cout << "fidelity: unknown (" << e.what() << ")\n";
+  }
   std::cout << (ok ? "all checks passed\n" : "some checks FAILED\n");
   return ok ? 0 : 1;
 }
@@ -292,14 +311,14 @@ int solve_command(int argc, char** argv) {
               design.solve["seconds"].get<double>(), design.solve["timed_out"].get<bool>() ? " (time limit reached)" : "");
   if (!design.refinement.empty()) {
     const nlohmann::json& r = design.refinement;
-    if (r.contains("undone"))
-      std::printf("refinement undone: %s\n", r["undone"].get<std::string>().c_str());
-    else
-      std::printf("refined %zu patches: %.0f mm^2 of paper cut; redundant %.0f + %.0f mm^2 -> %.0f + %.0f mm^2\n",
-                  r["cropped_patches"].size(), r["removed_mm2"].get<double>(), r["before"]["redundant_mm2"][0].get<double>(),
-                  r["before"]["redundant_mm2"][1].get<double>(), r["after"]["redundant_mm2"][0].get<double>(),
-                  r["after"]["redundant_mm2"][1].get<double>());
+    std::printf("refined %zu patches: %.0f mm^2 of paper cut; redundant %.0f + %.0f mm^2 -> %.0f + %.0f mm^2\n",
+                r["cropped_patches"].size(), r["removed_mm2"].get<double>(), r["before"]["redundant_mm2"][0].get<double>(),
+                r["before"]["redundant_mm2"][1].get<double>(), r["after"]["redundant_mm2"][0].get<double>(),
+                r["after"]["redundant_mm2"][1].get<double>());
+    for (const nlohmann::json& k : r["kept_whole"])
+      std::printf("  patch %d kept whole: %s\n", k["patch"].get<int>(), k["why"].get<std::string>().c_str());
   }
+  if (design.fidelity) print_fidelity(*design.fidelity);
   if (!e.collision_free) {
     std::fprintf(stderr, "popup-book: no collision-free design found; the best attempt, written, collides\n");
     return 1;

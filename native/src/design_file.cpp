@@ -1,6 +1,7 @@
 #include "popup/design_file.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -237,7 +238,19 @@ json energy_to_json(const EnergyTerms& e) {
           {"Ef", e.Ef},
           {"collision_free", e.collision_free},
           {"redundant", {e.redundant[0], e.redundant[1]}},
-          {"unrepresented", {e.unrepresented[0], e.unrepresented[1]}}};
+          {"unrepresented", {e.unrepresented[0], e.unrepresented[1]}},
+          {"objective", e.objective},
+          {"seen_iou", {e.seen_iou[0], e.seen_iou[1]}}};
+}
+
+json outlines_to_json(const Outlines& outlines) {
+  json out = json::array();
+  for (const auto& [patch, polygon] : outlines) {
+    json vertices = json::array();
+    for (const Vec2& v : polygon) vertices.push_back(point(v));
+    out.push_back({{"patch", patch}, {"polygon", vertices}});
+  }
+  return out;
 }
 
 json tree_to_json(const LinkageTree& tree) {
@@ -303,17 +316,10 @@ json to_json(const Design& d) {
   if (d.energy) j["energy"] = energy_to_json(*d.energy);
   if (!d.alternatives.empty()) j["alternatives"] = d.alternatives;
   if (!d.textures.empty()) j["textures"] = d.textures;
-  if (!d.outlines.empty()) {
-    json outlines = json::array();
-    for (const auto& [patch, polygon] : d.outlines) {
-      json vertices = json::array();
-      for (const Vec2& v : polygon) vertices.push_back(point(v));
-      outlines.push_back({{"patch", patch}, {"polygon", vertices}});
-    }
-    j["outlines"] = outlines;
-  }
+  if (!d.outlines.empty()) j["outlines"] = outlines_to_json(d.outlines);
   if (!d.refinement.empty()) j["refinement"] = d.refinement;
   if (!d.solve.empty()) j["solve"] = d.solve;
+  if (d.fidelity) j["fidelity"] = to_json(*d.fidelity);
   return j;
 }
 
@@ -394,6 +400,13 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     const json& free = r.member(e, "energy", "collision_free");
     if (!free.is_boolean()) r.fail("energy.collision_free", "expected true or false");
     terms.collision_free = free.get<bool>();
+    // Designs from before the search ranked by anything but E.
+    terms.objective = e.contains("objective") ? r.number(e["objective"], "energy.objective") : terms.E;
+    if (e.contains("seen_iou")) {
+      const json& pair = r.array(e["seen_iou"], "energy.seen_iou");
+      if (pair.size() != 2) r.fail("energy.seen_iou", "expected two numbers, one per state");
+      for (size_t s = 0; s < 2; ++s) terms.seen_iou[s] = r.number(pair[s], at("energy.seen_iou", s));
+    }
     for (const auto& [key, values] : {std::pair{"redundant", terms.redundant}, std::pair{"unrepresented", terms.unrepresented}}) {
       if (!e.contains(key)) continue;
       const json& pair = r.array(e[key], std::string("energy.") + key);
@@ -424,6 +437,13 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     if (!j["solve"].is_object()) r.fail("solve", "expected an object");
     d.solve = j["solve"];
   }
+  if (j.contains("fidelity")) {
+    try {
+      d.fidelity = fidelity_from_json(j["fidelity"], "fidelity");
+    } catch (const Error& e) {
+      throw Error(origin + ": " + e.what());
+    }
+  }
   return d;
 }
 
@@ -436,7 +456,31 @@ Design read_design(const std::string& path, Derived derived) {
   } catch (const json::parse_error& e) {
     throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
-  return design_from_json(j, path, derived);
+  Design design = design_from_json(j, path, derived);
+  if (!design.fidelity && design.source && design.target) {
+    try {
+      const auto [source, target] = design_pictures(design, std::filesystem::absolute(path).parent_path().string());
+      design.fidelity = fidelity(design.mechanism, source, target);
+    } catch (const Error&) {
+      // The pictures moved or are gone: the design still reads, without
+      // its fidelity (check says why).
+    }
+  }
+  return design;
+}
+
+std::pair<Pattern, Pattern> design_pictures(const Design& design, const std::string& design_dir) {
+  if (!design.source || !design.target)
+    throw Error("the design names no pictures (popup-book solve makes designs with them)");
+  auto placed = [&](const PatternReference& ref) {
+    std::filesystem::path path = ref.path;
+    if (path.is_relative() && !std::filesystem::exists(path)) path = std::filesystem::path(design_dir) / path;
+    Pattern p = load_pattern(path.string());
+    p.placement.mm_per_px = (ref.bounds[2] - ref.bounds[0]) / p.width_px();
+    p.placement.origin_mm = Vec2(ref.bounds[0], ref.bounds[3]);
+    return p;
+  };
+  return {placed(*design.source), placed(*design.target)};
 }
 
 void write_design(const Design& design, const std::string& path) {

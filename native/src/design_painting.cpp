@@ -10,16 +10,6 @@ namespace popup {
 
 namespace {
 
-// A picture placed where the design says it lies on the page.
-Pattern placed_picture(const PatternReference& ref, const std::filesystem::path& design_dir) {
-  std::filesystem::path path = ref.path;
-  if (path.is_relative() && !std::filesystem::exists(path)) path = design_dir / path;
-  Pattern p = load_pattern(path.string());
-  p.placement.mm_per_px = (ref.bounds[2] - ref.bounds[0]) / p.width_px();
-  p.placement.origin_mm = Vec2(ref.bounds[0], ref.bounds[3]);
-  return p;
-}
-
 nlohmann::json texture_entry(const FaceTexture& f, const std::string& path) {
   return {{"patch", f.patch < 0 ? nlohmann::json(nullptr) : nlohmann::json(f.patch)},
           {"face", f.face > 0 ? "front" : "back"},
@@ -36,8 +26,7 @@ PaintedDesign paint_design_file(const std::string& design_path, const std::strin
   if (!design.source || !design.target)
     throw Error(design_path + ": the design has no pictures to paint from (popup-book solve makes one)");
   const std::filesystem::path design_dir = std::filesystem::absolute(design_path).parent_path();
-  const Pattern source = placed_picture(*design.source, design_dir);
-  const Pattern target = placed_picture(*design.target, design_dir);
+  const auto [source, target] = design_pictures(design, design_dir.string());
   const std::vector<FaceTexture> faces = paint_faces(design.mechanism, source, target, options);
 
   const std::filesystem::path out = std::filesystem::absolute(out_path);

@@ -6,9 +6,11 @@
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_set_2.h>
 
+#include <functional>
 #include <optional>
 
 #include "popup/geometry.h"
+#include "popup/pattern.h"
 
 namespace popup::exact {
 
@@ -22,5 +24,11 @@ using Region = CGAL::Polygon_set_2<Kernel>;
 std::optional<Polygon> from(const Polygon2& polygon);
 // Back to doubles, with the collinear runs that splitting edges leaves merged.
 Polygon2 to_doubles(const Polygon& polygon);
+
+// Area of a region (outer boundaries less holes), in the units of its points.
+double area(const Region& region);
+// A picture's shape (outline less holes) on the page, each point mapped by
+// `map` when one is given (page -> a patch's flat frame, say).
+Region picture_region(const Pattern& pattern, const std::function<Vec2(const Vec2&)>& map = {});
 
 }  // namespace popup::exact

@@ -12,10 +12,13 @@
 //   slits [{patch, slide_patch, line}]
 //   motion {t [...], poses [[16 numbers row-major per patch] per t]}
 //   energy {E, Ec, Ea, Ef, collision_free}                      (once solved)
-//   alternatives [{energy, linkage_tree}], solve {preset, evaluations, ...}
+//   alternatives [{energy, configuration, linkage_tree, outlines, fidelity}],
+//            ranked after the design; solve {preset, evaluations, ...}
 //   textures [{patch, face, path, origin, size}]                (once painted)
 //   outlines [{patch, polygon}]      replacing the tree's outline of a patch
-//   refinement {before, after, cropped_patches, removed_mm2}      (once refined)
+//   refinement {before, after, cropped_patches, kept_whole, removed_mm2} (once refined)
+//   fidelity {iou, redundant_share, unrepresented_share}: per flat state,
+//            what a reader sees against the picture (fidelity.h)
 //
 // The linkage tree is the source of truth: reading rebuilds the patches,
 // hinges and slits from it, replaces the outlines the file gives
@@ -30,6 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "popup/energy.h"
+#include "popup/fidelity.h"
 #include "popup/mechanism.h"
 #include "popup/motion.h"
 #include "popup/patch_outline.h"
@@ -63,6 +67,9 @@ struct Design {
   Outlines outlines;
   // What refinement did (refinement.h), kept as written.
   nlohmann::json refinement = nlohmann::json::object();
+  // What a reader sees of each flat state (fidelity.h), for the patches as
+  // they are (refined ones included).
+  std::optional<Fidelity> fidelity;
 
   bool ground_collision() const { return options.value("ground_collision", false); }
 };
@@ -74,6 +81,7 @@ void simulate(Design& design, const MotionOptions& options = {});
 nlohmann::json to_json(const Design& design);
 nlohmann::json energy_to_json(const EnergyTerms& energy);
 nlohmann::json tree_to_json(const LinkageTree& tree);
+nlohmann::json outlines_to_json(const Outlines& outlines);
 // What reading does with the stored patches, hinges, slits and motion.
 enum class Derived {
   Verify,    // check them against the linkage tree and keep the motion
@@ -83,7 +91,15 @@ enum class Derived {
 // `origin` names the source in messages (a file name).
 Design design_from_json(const nlohmann::json& json, const std::string& origin = "design",
                         Derived derived = Derived::Verify);
+// Reading a file also computes a missing fidelity (older designs) when the
+// design's pictures can be found.
 Design read_design(const std::string& path, Derived derived = Derived::Verify);
 void write_design(const Design& design, const std::string& path);
+
+// The design's two pictures, placed where the design says they lie on the
+// page; relative paths are tried as given, then beside the design
+// (`design_dir`). Throws popup::Error when the design names none or one
+// cannot be read.
+std::pair<Pattern, Pattern> design_pictures(const Design& design, const std::string& design_dir);
 
 }  // namespace popup
