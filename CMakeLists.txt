@@ -35,6 +35,8 @@ find_package(CGAL 5 REQUIRED)
 # cairo draws the blueprint's PDF (scripts/install-deps.sh installs libcairo2-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# Clipper offsets polygons for refinement's craft limits (libpolyclipping-dev).
+pkg_check_modules(CLIPPER REQUIRED IMPORTED_TARGET polyclipping)
 
 # Our own code compiles without warnings; third-party headers are SYSTEM.
 set(POPUP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -43,7 +45,7 @@ file(GLOB POPUP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src
 add_library(popup_core STATIC ${POPUP_SOURCES})
 target_include_directories(popup_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
 target_include_directories(popup_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json PRIVATE CGAL::CGAL PkgConfig::CAIRO)
+target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json PRIVATE CGAL::CGAL PkgConfig::CAIRO PkgConfig::CLIPPER)
 target_compile_options(popup_core PRIVATE "$<$<COMPILE_LANGUAGE:CXX>:${POPUP_WARNINGS}>")
 if(POPUP_CUDA)
   target_sources(popup_core PRIVATE native/cuda/gpu_evaluation.cpp native/cuda/kernels.cu)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config
   pybind11-dev python3-dev python3-pytest python3-numpy
   libeigen3-dev libopencv-dev libcgal-dev nlohmann-json3-dev
-  libcairo2-dev poppler-utils
+  libcairo2-dev libpolyclipping-dev poppler-utils
   googletest libgtest-dev
   blender ffmpeg
 )

@@ -1,6 +1,7 @@
 #include "popup/polygon_booleans.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 #include <list>
 
@@ -25,14 +26,52 @@ Polygon2 to_doubles(const Polygon& polygon) {
   Polygon2 out;
   for (auto v = polygon.vertices_begin(); v != polygon.vertices_end(); ++v)
     out.emplace_back(CGAL::to_double(v->x()), CGAL::to_double(v->y()));
-  // Rounding to doubles keeps split edges within a hair of collinear.
-  Polygon2 merged;
-  for (size_t i = 0; i < out.size(); ++i) {
-    const Vec2& prev = merged.empty() ? out.back() : merged.back();
-    const Vec2& next = out[(i + 1) % out.size()];
-    if (distance_to_segment(out[i], prev, next) > 1e-6) merged.push_back(out[i]);
+  // Rounding to doubles leaves split edges within a hair of collinear, and
+  // split points within a hair of each other: merge both, judging each
+  // vertex by its neighbours as they are after the merges before it (a
+  // vertex next to a near-duplicate would otherwise look collinear).
+  out = remove_duplicate_vertices(out, 1e-6);
+  for (bool merged = true; merged && out.size() > 3;) {
+    merged = false;
+    for (size_t i = 0; i < out.size() && out.size() > 3;) {
+      const Vec2& prev = out[(i + out.size() - 1) % out.size()];
+      const Vec2& next = out[(i + 1) % out.size()];
+      if (distance_to_segment(out[i], prev, next) <= 1e-6) {
+        out.erase(out.begin() + static_cast<long>(i));
+        merged = true;
+      } else {
+        ++i;
+      }
+    }
   }
-  return remove_duplicate_vertices(merged, 1e-9);
+  return out;
+}
+
+double area(const Region& region) {
+  std::list<PolygonWithHoles> parts;
+  region.polygons_with_holes(std::back_inserter(parts));
+  double total = 0.0;
+  for (const PolygonWithHoles& part : parts) {
+    total += CGAL::to_double(part.outer_boundary().area());
+    for (auto h = part.holes_begin(); h != part.holes_end(); ++h) total -= std::abs(CGAL::to_double(h->area()));
+  }
+  return total;
+}
+
+Region picture_region(const Pattern& pattern, const std::function<Vec2(const Vec2&)>& map) {
+  auto mapped = [&](const Polygon2& polygon) {
+    if (!map) return from(polygon);
+    Polygon2 out;
+    for (const Vec2& v : polygon) out.push_back(map(v));
+    return from(out);
+  };
+  Region region;
+  const std::optional<Polygon> outline = mapped(pattern.outline_mm());
+  if (!outline) return region;
+  region.insert(*outline);
+  for (const Polygon2& hole : pattern.holes_mm())
+    if (const std::optional<Polygon> h = mapped(hole)) region.difference(*h);
+  return region;
 }
 
 }  // namespace exact

@@ -1,6 +1,6 @@
 #include "popup/refinement.h"
 
-#include <CGAL/convex_hull_2.h>
+#include <clipper.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +10,7 @@
 #include "exact_polygons.h"
 #include "popup/collision.h"
 #include "popup/error.h"
+#include "popup/flat_state.h"
 #include "popup/invariants.h"
 #include "popup/motion.h"
 
@@ -17,37 +18,7 @@ namespace popup {
 
 namespace {
 
-using ExactPolygon = exact::Polygon;
-using ExactPolygonWithHoles = exact::PolygonWithHoles;
 using exact::Region;
-
-double area(const Region& region) {
-  std::list<ExactPolygonWithHoles> parts;
-  region.polygons_with_holes(std::back_inserter(parts));
-  double total = 0.0;
-  for (const ExactPolygonWithHoles& part : parts) {
-    total += CGAL::to_double(part.outer_boundary().area());
-    for (auto h = part.holes_begin(); h != part.holes_end(); ++h) total -= std::abs(CGAL::to_double(h->area()));
-  }
-  return total;
-}
-
-// A picture's shape as a region, mapped by `to_frame` (page -> a patch's flat frame).
-template <typename Map>
-Region picture_region(const Pattern& pattern, const Map& to_frame) {
-  auto mapped = [&](const Polygon2& polygon) {
-    Polygon2 out;
-    for (const Vec2& v : polygon) out.push_back(to_frame(v));
-    return exact::from(out);
-  };
-  Region region;
-  const std::optional<ExactPolygon> outline = mapped(pattern.outline_mm());
-  if (!outline) return region;
-  region.insert(*outline);
-  for (const Polygon2& hole : pattern.holes_mm())
-    if (const std::optional<ExactPolygon> h = mapped(hole)) region.difference(*h);
-  return region;
-}
 
 // The rectangle within `half_width` of the segment [a, b].
 Polygon2 strip(const Vec2& a, const Vec2& b, double half_width) {
@@ -55,141 +26,389 @@ Polygon2 strip(const Vec2& a, const Vec2& b, double half_width) {
   return {a - n, b - n, b + n, a + n};
 }
 
-// The page position of a flat-frame point of a patch in a flat state, and back.
+void join(Region& region, const Polygon2& polygon) {
+  if (const std::optional<exact::Polygon> p = exact::from(polygon)) region.join(*p);
+}
+
+// A region's pieces as plain polygons: outer boundaries counter-clockwise,
+// holes clockwise.
+std::vector<Polygon2> to_polygons(const Region& region) {
+  std::list<exact::PolygonWithHoles> parts;
+  region.polygons_with_holes(std::back_inserter(parts));
+  std::vector<Polygon2> out;
+  for (const exact::PolygonWithHoles& part : parts) {
+    out.push_back(exact::to_doubles(part.outer_boundary()));
+    for (auto h = part.holes_begin(); h != part.holes_end(); ++h) {
+      Polygon2 hole = exact::to_doubles(*h);
+      if (signed_area(hole) > 0) std::reverse(hole.begin(), hole.end());
+      out.push_back(std::move(hole));
+    }
+  }
+  return out;
+}
+
+// Maps a region point by point (a flat pose: a rotation, maybe a mirror).
+template <typename Map>
+Region mapped(const Region& region, const Map& map) {
+  std::list<exact::PolygonWithHoles> parts;
+  region.polygons_with_holes(std::back_inserter(parts));
+  auto map_polygon = [&](const exact::Polygon& p) {
+    Polygon2 out;
+    for (const Vec2& v : exact::to_doubles(p)) out.push_back(map(v));
+    return exact::from(out);
+  };
+  Region out;
+  for (const exact::PolygonWithHoles& part : parts) {
+    const std::optional<exact::Polygon> outer = map_polygon(part.outer_boundary());
+    if (!outer) continue;
+    Region piece;
+    piece.insert(*outer);
+    for (auto h = part.holes_begin(); h != part.holes_end(); ++h)
+      if (const std::optional<exact::Polygon> hole = map_polygon(*h)) piece.difference(*hole);
+    out.join(piece);
+  }
+  return out;
+}
+
+// A page point of a patch in a flat state and back: flat poses are
+// rotations about z, or mirrors for the flipped patches.
 struct FlatMap {
   Eigen::Matrix2d linear;
   Vec2 offset;
   explicit FlatMap(const Pose& pose) : linear(pose.linear().topLeftCorner<2, 2>()), offset(pose.translation().head<2>()) {}
   Vec2 to_frame(const Vec2& page) const { return linear.transpose() * (page - offset); }
-  Vec2 to_page(const Vec2& frame) const { return linear * frame + offset; }
 };
 
-// The paper of `patch` that must stay whatever the pictures show.
-Region kept_anyway(const Mechanism& m, const Patch& patch, const RefineOptions& options) {
-  Region keep;
-  auto add = [&](const Polygon2& polygon) {
-    if (const std::optional<ExactPolygon> p = exact::from(polygon)) keep.join(*p);
-  };
-  for (const Hinge& h : m.hinges)
-    if (h.patches[0] == patch.id || h.patches[1] == patch.id) add(strip(h.line[0], h.line[1], options.hinge_strip_mm));
-  for (const Slit& s : m.slits)
-    if (s.patch == patch.id) {
-      const Vec2 along = (s.line[1] - s.line[0]).normalized() * options.slit_strip_mm;
-      add(strip(s.line[0] - along, s.line[1] + along, options.slit_strip_mm));
+// The half of `box` where a + b x + c y > 0.
+Polygon2 half_plane(const Eigen::Vector4d& box, double a, double b, double c) {
+  const Polygon2 corners = {{box[0], box[1]}, {box[2], box[1]}, {box[2], box[3]}, {box[0], box[3]}};
+  auto value = [&](const Vec2& p) { return a + b * p.x() + c * p.y(); };
+  Polygon2 out;
+  for (size_t i = 0; i < corners.size(); ++i) {
+    const Vec2& p = corners[i];
+    const Vec2& q = corners[(i + 1) % corners.size()];
+    const double vp = value(p), vq = value(q);
+    if (vp > 0) out.push_back(p);
+    if ((vp > 0) != (vq > 0)) out.push_back(p + (q - p) * (vp / (vp - vq)));
+  }
+  return out;
+}
+
+// What each picture patch shows from above in a flat layout (page
+// coordinates): its footprint less every patch above it. Layers are ordered
+// as FlatLayout::layers_at orders them: by height, then by id.
+std::vector<Region> visible_regions(const Mechanism& m, const FlatLayout& layout) {
+  const size_t n = m.patches.size();
+  std::vector<Eigen::AlignedBox2d> boxes(n);
+  for (size_t i = 0; i < n; ++i)
+    for (const Vec2& v : layout.polygons[i]) boxes[i].extend(v);
+  std::vector<Region> visible(n);
+  for (size_t p = 0; p < n; ++p) {
+    if (!is_picture(m.patches[p])) continue;
+    Region above;
+    for (size_t q = 0; q < n; ++q) {
+      if (q == p || !is_picture(m.patches[q]) || !boxes[p].intersects(boxes[q])) continue;
+      const Eigen::Vector3d d = layout.height[q] - layout.height[p];
+      if (d[1] == 0.0 && d[2] == 0.0) {
+        if (d[0] > 0 || (d[0] == 0 && q < p)) join(above, layout.polygons[q]);
+        continue;
+      }
+      const Eigen::AlignedBox2d box = boxes[q].intersection(boxes[p]);
+      const Eigen::Vector4d grown(box.min().x() - 1, box.min().y() - 1, box.max().x() + 1, box.max().y() + 1);
+      const std::optional<exact::Polygon> side = exact::from(half_plane(grown, d[0], d[1], d[2]));
+      const std::optional<exact::Polygon> footprint = exact::from(layout.polygons[q]);
+      if (!side || !footprint) continue;
+      Region part;
+      part.insert(*footprint);
+      part.intersection(*side);
+      above.join(part);
     }
-  if (patch.glued_to >= 0) add(m.patches[static_cast<size_t>(patch.glued_to)].polygon);
-  for (const Patch& other : m.patches)
-    if (other.glued_to == patch.id) add(other.polygon);
-  return keep;
+    join(visible[p], layout.polygons[p]);
+    visible[p].difference(above);
+  }
+  return visible;
 }
 
-// The refined outline of one patch, or nothing when it stays as it is.
-std::optional<Polygon2> refined_outline(const Mechanism& m, const Patch& patch, const Pose pose[2],
-                                        const Pattern* patterns[2], const RefineOptions& options) {
-  const std::optional<ExactPolygon> whole = exact::from(patch.polygon);
+// Clipper works on integers: 1e5 units a millimetre (10 nm).
+constexpr double kScale = 1e5;
+using ClipperLib::Paths;
+
+Paths to_paths(const std::vector<Polygon2>& polygons) {
+  Paths paths;
+  for (const Polygon2& polygon : polygons) {
+    ClipperLib::Path path;
+    for (const Vec2& v : polygon)
+      path.emplace_back(static_cast<ClipperLib::cInt>(std::llround(v.x() * kScale)),
+                        static_cast<ClipperLib::cInt>(std::llround(v.y() * kScale)));
+    paths.push_back(std::move(path));
+  }
+  return paths;
+}
+
+Polygon2 to_polygon(const ClipperLib::Path& path) {
+  Polygon2 out;
+  for (const ClipperLib::IntPoint& p : path)
+    out.emplace_back(static_cast<double>(p.X) / kScale, static_cast<double>(p.Y) / kScale);
+  return out;
+}
+
+Paths boolean(ClipperLib::ClipType type, const Paths& a, const Paths& b) {
+  ClipperLib::Clipper clipper;
+  clipper.AddPaths(a, ClipperLib::ptSubject, true);
+  clipper.AddPaths(b, ClipperLib::ptClip, true);
+  Paths out;
+  clipper.Execute(type, out, ClipperLib::pftNonZero, ClipperLib::pftNonZero);
+  return out;
+}
+
+// Grows (positive) or shrinks the shape by `mm`, with round corners.
+Paths offset(const Paths& shape, double mm) {
+  ClipperLib::ClipperOffset offsetter(2.0, 0.05 * kScale);
+  offsetter.AddPaths(shape, ClipperLib::jtRound, ClipperLib::etClosedPolygon);
+  Paths out;
+  offsetter.Execute(out, mm * kScale);
+  return out;
+}
+
+// The paper a person can cut out of `wanted`, within `whole`: strips
+// narrower than the knife's width dropped (unless `must_keep`), notches
+// narrower than the craft limit filled, holes filled; the pieces' outer
+// boundaries, counter-clockwise.
+std::vector<Polygon2> cuttable(const Region& wanted, const Region& must_keep, const Polygon2& whole,
+                               const CraftLimits& craft) {
+  const Paths patch = to_paths({whole}), keep = to_paths(to_polygons(must_keep));
+  const double strip = 0.5 * craft.min_strip_mm, notch = 0.5 * craft.min_notch_mm;
+  Paths shape = offset(offset(to_paths(to_polygons(wanted)), -strip), strip);
+  shape = offset(offset(boolean(ClipperLib::ctUnion, shape, keep), notch), -notch);
+  // Round corners drift by the arcs' tolerance: what must stay (hinge ends
+  // on the patch's corners) is put back exactly.
+  shape = boolean(ClipperLib::ctIntersection, boolean(ClipperLib::ctUnion, shape, keep), patch);
+  std::vector<Polygon2> pieces;
+  for (ClipperLib::Path& path : shape) {
+    if (!ClipperLib::Orientation(path)) continue;  // a hole: filled
+    ClipperLib::CleanPolygon(path, 0.001 * kScale);
+    Polygon2 piece = to_polygon(path);
+    if (piece.size() >= 3) pieces.push_back(std::move(piece));
+  }
+  return pieces;
+}
+
+// The closest points of two polygons' boundaries (vertex to edge, both ways).
+std::pair<Vec2, Vec2> closest_points(const Polygon2& a, const Polygon2& b) {
+  std::pair<Vec2, Vec2> best{a.front(), b.front()};
+  double best_d = 1e300;
+  auto scan = [&](const Polygon2& from, const Polygon2& to, bool swapped) {
+    for (const Vec2& v : from)
+      for (size_t i = 0; i < to.size(); ++i) {
+        const Vec2& p = to[i];
+        const Vec2& q = to[(i + 1) % to.size()];
+        const Vec2 e = q - p;
+        const double s = e.squaredNorm() > 0 ? std::clamp((v - p).dot(e) / e.squaredNorm(), 0.0, 1.0) : 0.0;
+        const Vec2 w = p + s * e;
+        const double d = (w - v).norm();
+        if (d < best_d) {
+          best_d = d;
+          best = swapped ? std::pair{w, v} : std::pair{v, w};
+        }
+      }
+  };
+  scan(a, b, false);
+  scan(b, a, true);
+  return best;
+}
+
+// The refined outline of one patch from the paper it needs, or nothing
+// when it stays as it is.
+std::optional<Polygon2> refined_outline(const Patch& patch, const Region& wanted, const Region& must_keep,
+                                        const RefineOptions& options) {
+  const std::optional<exact::Polygon> whole = exact::from(patch.polygon);
   if (!whole) return std::nullopt;
-  Region wanted = kept_anyway(m, patch, options);
-  for (int state = 0; state < 2; ++state) {
-    const FlatMap map(pose[state]);
-    wanted.join(picture_region(*patterns[state], [&](const Vec2& p) { return map.to_frame(p); }));
+  std::vector<Polygon2> pieces = cuttable(wanted, must_keep, patch.polygon, options.craft);
+  pieces.erase(std::remove_if(pieces.begin(), pieces.end(),
+                              [&](const Polygon2& p) { return std::abs(signed_area(p)) < options.min_piece_mm2; }),
+               pieces.end());
+  if (pieces.empty()) return std::nullopt;
+  std::sort(pieces.begin(), pieces.end(),
+            [](const Polygon2& a, const Polygon2& b) { return std::abs(signed_area(a)) > std::abs(signed_area(b)); });
+  // One piece of paper: the others joined to the largest by the shortest
+  // strip a knife can cut, within the patch.
+  Region outline;
+  join(outline, pieces.front());
+  Polygon2 joined = pieces.front();
+  for (size_t i = 1; i < pieces.size(); ++i) {
+    const auto [from, to] = closest_points(pieces[i], joined);
+    join(outline, pieces[i]);
+    // A knife's width on either side of the shortest line, so that a bridge
+    // along the patch's edge keeps that width within it.
+    const double width = options.craft.min_strip_mm;
+    if ((to - from).norm() > 1e-9) {
+      const Vec2 along = (to - from).normalized() * width;  // reaching into both pieces
+      join(outline, strip(from - along, to + along, width));
+    }
+    outline.intersection(*whole);
+    std::list<exact::PolygonWithHoles> parts;
+    outline.polygons_with_holes(std::back_inserter(parts));
+    if (parts.size() != 1) return std::nullopt;
+    joined = exact::to_doubles(parts.front().outer_boundary());
   }
-  wanted.intersection(*whole);
-
-  std::list<ExactPolygonWithHoles> parts;
-  wanted.polygons_with_holes(std::back_inserter(parts));
-  parts.remove_if([&](const ExactPolygonWithHoles& part) {
-    return CGAL::to_double(part.outer_boundary().area()) < options.min_piece_mm2;
-  });
-  if (parts.empty()) return std::nullopt;
-  ExactPolygon outline = parts.front().outer_boundary();
-  if (parts.size() > 1) {
-    std::vector<exact::Kernel::Point_2> points, hull;
-    for (const ExactPolygonWithHoles& part : parts)
-      points.insert(points.end(), part.outer_boundary().vertices_begin(), part.outer_boundary().vertices_end());
-    CGAL::convex_hull_2(points.begin(), points.end(), std::back_inserter(hull));
-    Region joined;
-    joined.insert(ExactPolygon(hull.begin(), hull.end()));
-    joined.intersection(*whole);
-    std::list<ExactPolygonWithHoles> pieces;
-    joined.polygons_with_holes(std::back_inserter(pieces));
-    if (pieces.size() != 1) return std::nullopt;
-    outline = pieces.front().outer_boundary();
-  }
-  if (CGAL::to_double(whole->area() - outline.area()) < options.min_gain_mm2) return std::nullopt;
-  return exact::to_doubles(outline);
+  std::list<exact::PolygonWithHoles> parts;
+  outline.polygons_with_holes(std::back_inserter(parts));
+  if (parts.size() != 1) return std::nullopt;
+  const exact::Polygon& boundary = parts.front().outer_boundary();
+  if (CGAL::to_double(whole->area() - boundary.area()) < options.min_gain_mm2) return std::nullopt;
+  return exact::to_doubles(boundary);
 }
 
-// What must still hold once paper is cut: every check the solver's designs pass.
-std::string failed_check(const Design& design) {
+// What must still hold once paper is cut: every check the solver's designs
+// pass. Empty when it holds; otherwise why, and the patches at fault.
+struct FailedCheck {
+  std::string why;
+  std::vector<int> patches;
+};
+
+FailedCheck failed_check(const Design& design) {
   const Motion motion = sample_motion(design.mechanism);
   const InvariantReport invariants = check_invariants(design.mechanism, motion);
-  if (!invariants.ok()) return "the kinematic invariants fail: " + invariants.failures.front();
+  if (!invariants.ok()) return {"the kinematic invariants fail: " + invariants.failures.front(), {}};
   CollisionOptions collision;
   collision.ground_collision = design.ground_collision();
   const CollisionReport report = find_collisions(design.mechanism, collision);
   if (!report.collision_free) {
     const Collision& c = report.collisions.front();
-    return "patches " + std::to_string(c.patches[0]) + " and " +
-           (c.patches[1] < 0 ? std::string("the page") : std::to_string(c.patches[1])) + " collide";
+    const Patch& a = design.mechanism.patches[static_cast<size_t>(c.patches[0])];
+    std::string why = describe_patch(a) + " collides with ";
+    why += c.patches[1] < 0 ? std::string("the page") : describe_patch(design.mechanism.patches[static_cast<size_t>(c.patches[1])]);
+    std::vector<int> at_fault = {c.patches[0]};
+    if (c.patches[1] >= 0) at_fault.push_back(c.patches[1]);
+    return {why, at_fault};
   }
-  return "";
+  return {};
 }
+
+// The paper each patch must keep whatever the pictures: hinge strips and
+// slit surrounds (in its flat frame).
+Region kept_anyway(const Mechanism& m, const Patch& patch, const CraftLimits& craft) {
+  Region keep;
+  for (const Hinge& h : m.hinges)
+    if (h.patches[0] == patch.id || h.patches[1] == patch.id) join(keep, strip(h.line[0], h.line[1], craft.min_strip_mm));
+  for (const Slit& s : m.slits)
+    if (s.patch == patch.id) {
+      const Vec2 along = (s.line[1] - s.line[0]).normalized() * craft.min_strip_mm;
+      join(keep, strip(s.line[0] - along, s.line[1] + along, craft.min_strip_mm));
+    }
+  return keep;
+}
+
+bool croppable(const Patch& patch) { return patch.role != PatchRole::Tab && patch.role != PatchRole::Slide; }
 
 }  // namespace
 
-CoverageAreas coverage_areas(const Mechanism& mechanism, const Pattern& source, const Pattern& target) {
-  CoverageAreas areas;
-  areas.paper = picture_area(mechanism);
-  const Pattern* patterns[2] = {&source, &target};
-  for (int state = 0; state < 2; ++state) {
-    const std::vector<Pose> poses = patch_poses(mechanism, static_cast<double>(state));
-    Region paper;
-    for (const Patch& p : mechanism.patches) {
-      if (!is_picture(p)) continue;
-      const FlatMap map(poses[static_cast<size_t>(p.id)]);
-      Polygon2 footprint;
-      for (const Vec2& v : p.polygon) footprint.push_back(map.to_page(v));
-      if (const std::optional<ExactPolygon> e = exact::from(footprint)) paper.join(*e);
-    }
-    const Region picture = picture_region(*patterns[state], [](const Vec2& v) { return v; });
-    Region redundant = paper, unrepresented = picture;
-    redundant.difference(picture);
-    unrepresented.difference(paper);
-    areas.redundant[state] = area(redundant);
-    areas.unrepresented[state] = area(unrepresented);
-  }
-  return areas;
-}
-
 RefinementReport refine(Design& design, const Pattern& source, const Pattern& target, const RefineOptions& options) {
   RefinementReport report;
-  report.before = coverage_areas(design.mechanism, source, target);
-  const Design unrefined = design;
-  const std::vector<Pose> poses[2] = {patch_poses(design.mechanism, 0.0), patch_poses(design.mechanism, 1.0)};
+  const Mechanism& m = design.mechanism;
+  report.before = coverage_areas(m, source, target);
   const Pattern* patterns[2] = {&source, &target};
+  const size_t n = m.patches.size();
 
-  Outlines outlines = design.outlines;
-  for (const Patch& patch : design.mechanism.patches) {
-    if (patch.role == PatchRole::Ground || patch.role == PatchRole::Tab || patch.role == PatchRole::Slide) continue;
-    const Pose pose[2] = {poses[0][static_cast<size_t>(patch.id)], poses[1][static_cast<size_t>(patch.id)]};
-    if (std::optional<Polygon2> outline = refined_outline(design.mechanism, patch, pose, patterns, options)) {
-      report.removed_mm2 += std::abs(signed_area(patch.polygon)) - std::abs(signed_area(*outline));
-      outlines[patch.id] = std::move(*outline);
-      report.cropped_patches.push_back(patch.id);
+  // The paper a reader sees inside a picture, per patch, in its flat frame.
+  std::vector<Region> needed(n), wanted(n), must_keep(n);
+  for (int state = 0; state < 2; ++state) {
+    const FlatLayout layout = flat_layout(m, state == 0 ? FlatState::Untransformed : FlatState::Transformed);
+    const std::vector<Pose> poses = patch_poses(m, static_cast<double>(state));
+    const Region picture = exact::picture_region(*patterns[state]);
+    std::vector<Region> visible = visible_regions(m, layout);
+    for (size_t p = 0; p < n; ++p) {
+      if (!croppable(m.patches[p])) continue;
+      visible[p].intersection(picture);
+      const FlatMap map(poses[p]);
+      needed[p].join(mapped(visible[p], [&](const Vec2& v) { return map.to_frame(v); }));
     }
   }
-  try {
-    apply_outlines(design.mechanism, outlines);
-    design.outlines = outlines;
-    report.undone_why = failed_check(design);
-  } catch (const Error& e) {
-    report.undone_why = e.what();
+  for (size_t p = 0; p < n; ++p) {
+    if (!croppable(m.patches[p])) continue;
+    must_keep[p] = kept_anyway(m, m.patches[p], options.craft);
+    must_keep[p].join(needed[p]);
+    wanted[p] = must_keep[p];
   }
-  if (!report.undone_why.empty()) {
-    design = unrefined;
-    report.undone = true;
-    report.cropped_patches.clear();
-    report.removed_mm2 = 0.0;
+  // Glue: a piece and its host keep their overlap where either keeps paper
+  // anyway, or the whole overlap when that is too little to hold.
+  for (const Patch& piece : m.patches) {
+    if (piece.glued_to < 0) continue;
+    const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
+    Region overlap;
+    join(overlap, piece.polygon);
+    Region host_region;
+    join(host_region, host.polygon);
+    overlap.intersection(host_region);
+    Region glue = overlap;
+    Region either = wanted[static_cast<size_t>(piece.id)];
+    either.join(wanted[static_cast<size_t>(host.id)]);
+    glue.intersection(either);
+    if (exact::area(glue) < options.min_glue_mm2) glue = overlap;
+    for (const Patch* p : {&piece, &host})
+      if (croppable(*p)) {
+        wanted[static_cast<size_t>(p->id)].join(glue);
+        must_keep[static_cast<size_t>(p->id)].join(glue);
+      }
+  }
+
+  // Each cut on its own first: a cut that breaks its patch's hinges or
+  // slits is undone for that patch.
+  Outlines outlines = design.outlines;
+  std::map<int, Polygon2> cuts;
+  for (const Patch& patch : m.patches) {
+    if (!croppable(patch)) continue;
+    Region within;
+    join(within, patch.polygon);
+    wanted[static_cast<size_t>(patch.id)].intersection(within);
+    must_keep[static_cast<size_t>(patch.id)].intersection(within);
+    std::optional<Polygon2> outline =
+        refined_outline(patch, wanted[static_cast<size_t>(patch.id)], must_keep[static_cast<size_t>(patch.id)], options);
+    if (!outline) continue;
+    Mechanism trial = m;
+    try {
+      apply_outlines(trial, {{patch.id, *outline}});
+      cuts[patch.id] = std::move(*outline);
+    } catch (const Error& e) {
+      report.kept_whole.push_back({patch.id, e.what()});
+    }
+  }
+  // Then all together, checked over the motion; the patches a failure names
+  // keep their whole paper, and the rest is checked again.
+  const Mechanism unrefined = design.mechanism;
+  for (;;) {
+    Outlines trial = outlines;
+    for (const auto& [id, polygon] : cuts) trial[id] = polygon;
+    FailedCheck failed;
+    design.mechanism = unrefined;
+    try {
+      apply_outlines(design.mechanism, trial);
+      design.outlines = trial;
+      failed = failed_check(design);
+    } catch (const Error& e) {
+      failed.why = e.what();
+    }
+    if (failed.why.empty()) break;
+    std::vector<int> at_fault;
+    for (int id : failed.patches)
+      if (cuts.count(id)) at_fault.push_back(id);
+    if (at_fault.empty()) {
+      // Nothing to blame on one cut: keep every patch whole.
+      for (const auto& cut : cuts) at_fault.push_back(cut.first);
+    }
+    for (int id : at_fault) {
+      report.kept_whole.push_back({id, failed.why});
+      cuts.erase(id);
+    }
+    if (cuts.empty()) {
+      design.mechanism = unrefined;
+      design.outlines = outlines;
+      break;
+    }
+  }
+  for (const auto& [id, polygon] : cuts) {
+    report.removed_mm2 += std::abs(signed_area(unrefined.patches[static_cast<size_t>(id)].polygon)) - std::abs(signed_area(polygon));
+    report.cropped_patches.push_back(id);
   }
   report.after = coverage_areas(design.mechanism, source, target);
   design.refinement = to_json(report);
@@ -200,14 +419,16 @@ nlohmann::json to_json(const RefinementReport& report) {
   auto areas = [](const CoverageAreas& a) {
     return nlohmann::json{{"redundant_mm2", {a.redundant[0], a.redundant[1]}},
                           {"unrepresented_mm2", {a.unrepresented[0], a.unrepresented[1]}},
+                          {"seen_mm2", {a.seen[0], a.seen[1]}},
                           {"paper_mm2", a.paper}};
   };
-  nlohmann::json j{{"before", areas(report.before)},
-                   {"after", areas(report.after)},
-                   {"cropped_patches", report.cropped_patches},
-                   {"removed_mm2", report.removed_mm2}};
-  if (report.undone) j["undone"] = report.undone_why;
-  return j;
+  nlohmann::json kept = nlohmann::json::array();
+  for (const KeptWhole& k : report.kept_whole) kept.push_back({{"patch", k.patch}, {"why", k.why}});
+  return {{"before", areas(report.before)},
+          {"after", areas(report.after)},
+          {"cropped_patches", report.cropped_patches},
+          {"kept_whole", kept},
+          {"removed_mm2", report.removed_mm2}};
 }
 
 }  // namespace popup

@@ -2,7 +2,12 @@
 // the refined design still works.
 #include "popup/refinement.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include "popup/blueprint.h"
 #include "popup/collision.h"
+#include "popup/motion.h"
 #include "support.h"
 
 namespace popup::testing {
@@ -29,25 +34,64 @@ struct Narrow {
 
 double area(const Polygon2& p) { return std::abs(signed_area(p)); }
 
-TEST(Refinement, CutsThePaperOutsideBothPicturesAndNothingElse) {
+// Even-odd crossing test, written here so that the checks below share no
+// code with what they check.
+bool in_polygon(const Polygon2& polygon, double x, double y) {
+  bool inside = false;
+  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Vec2& a = polygon[i];
+    const Vec2& b = polygon[j];
+    if ((a.y() > y) != (b.y() > y) && x < a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y())) inside = !inside;
+  }
+  return inside;
+}
+
+// What a reader sees in each flat state, on a 0.5 mm grid: the cells that
+// some posed picture patch covers, and of those the cells inside `picture`.
+struct SeenCells {
+  long paper[2] = {0, 0};
+  long in_picture[2] = {0, 0};
+};
+
+SeenCells seen_cells(const Mechanism& m, const std::function<bool(int, double, double)>& picture) {
+  SeenCells seen;
+  for (int state = 0; state < 2; ++state) {
+    const std::vector<Pose> poses = patch_poses(m, static_cast<double>(state));
+    std::vector<Polygon2> posed;
+    for (const Patch& p : m.patches) {
+      if (p.role == PatchRole::Tab) continue;
+      Polygon2 q;
+      for (const Vec2& v : p.polygon) q.push_back((poses[static_cast<size_t>(p.id)] * Vec3(v.x(), v.y(), 0.0)).head<2>());
+      posed.push_back(q);
+    }
+    for (double y = -104.75; y < 105; y += 0.5)
+      for (double x = -104.75; x < 105; x += 0.5) {
+        const bool covered = std::any_of(posed.begin(), posed.end(), [&](const Polygon2& q) { return in_polygon(q, x, y); });
+        seen.paper[state] += covered;
+        seen.in_picture[state] += covered && picture(state, x, y);
+      }
+  }
+  return seen;
+}
+
+TEST(Refinement, CutsThePaperOutsideBothPicturesTheGroundIncluded) {
   Narrow n;
   const Design whole = n.design;
   const RefinementReport report = refine(n.design, n.source, n.target);
-  ASSERT_FALSE(report.undone) << report.undone_why;
-  // The three moving patches of the root are cut; the ground (the page) and the tab are not.
-  EXPECT_EQ(report.cropped_patches, (std::vector<int>{1, 2, 3}));
-  for (const Patch& p : n.design.mechanism.patches) {
-    if (p.role != PatchRole::Ground && p.role != PatchRole::Tab) continue;
-    EXPECT_NEAR(area(p.polygon), area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon), 1e-9);
-  }
+  EXPECT_TRUE(report.kept_whole.empty());
+  // Every picture patch of the root is cut, the ground too (it is printed
+  // and glued onto the page); the pull-tab is not.
+  EXPECT_EQ(report.cropped_patches, (std::vector<int>{0, 1, 2, 3}));
+  for (const Patch& p : n.design.mechanism.patches)
+    if (p.role == PatchRole::Tab)
+      EXPECT_NEAR(area(p.polygon), area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon), 1e-9);
   for (int s = 0; s < 2; ++s) {
-    // The ground is the page and keeps its 2 x 20 x 50 mm^2 outside the
-    // pictures; of the rest (about 1300 mm^2), only the hinge strips stay.
-    EXPECT_LT(report.after.redundant[s], report.before.redundant[s] - 800.0) << "state " << s;
+    // Of the 2 x 20 mm bands on each patch only the hinge strips stay.
+    EXPECT_LT(report.after.redundant[s], report.before.redundant[s] - 1500.0) << "state " << s;
     // Never at the cost of the picture: nothing that showed it is gone.
     EXPECT_LE(report.after.unrepresented[s], report.before.unrepresented[s] + 1e-6) << "state " << s;
   }
-  EXPECT_GT(report.removed_mm2, 1000.0);
+  EXPECT_GT(report.removed_mm2, 2000.0);
   EXPECT_NEAR(report.before.paper - report.after.paper, report.removed_mm2, 1e-6);
 }
 
@@ -59,10 +103,15 @@ TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
   for (const Hinge& h : m.hinges)
     for (int side = 0; side < 2; ++side) {
       const Patch& p = m.patches[static_cast<size_t>(h.patches[side])];
-      // Points just inside the patch along the whole hinge are still paper.
-      for (double s = 0.0; s <= 1.0; s += 0.125) {
+      // Points along the whole hinge, and a knife's width into the patch, are still paper.
+      const Vec2 normal = Vec2(-(h.line[1] - h.line[0]).y(), (h.line[1] - h.line[0]).x()).normalized();
+      for (double s = 0.02; s <= 0.98; s += 0.12) {
         const Vec2 q = h.line[0] + s * (h.line[1] - h.line[0]);
         EXPECT_TRUE(inside_or_on(p.polygon, q, 1e-6)) << "hinge " << h.id << " patch " << p.id;
+        const double width = 0.95 * options.craft.min_strip_mm;
+        EXPECT_TRUE(in_polygon(p.polygon, (q + width * normal).x(), (q + width * normal).y()) ||
+                    in_polygon(p.polygon, (q - width * normal).x(), (q - width * normal).y()))
+            << "hinge " << h.id << " patch " << p.id << " at " << s;
       }
     }
   // Away from the hinges, the redundant band is gone: (45, 15) on the coupler.
@@ -74,45 +123,110 @@ TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
   const std::string path = temp_path("refined.json");
   write_design(n.design, path);
   const Design back = read_design(path);
-  EXPECT_EQ(back.outlines.size(), 3u);
+  EXPECT_EQ(back.outlines.size(), 4u);
   EXPECT_NEAR(area(back.mechanism.patches[2].polygon), area(m.patches[2].polygon), 1e-9);
-  EXPECT_EQ(back.refinement["cropped_patches"].size(), 3u);
+  EXPECT_EQ(back.refinement["cropped_patches"].size(), 4u);
 }
 
-TEST(Refinement, PicturesCoveringEveryPatchCutNothing) {
+TEST(Refinement, HiddenPaperIsCutAndWhatIsSeenStays) {
+  // Pictures covering the whole pop-up: nothing is redundant, but the paper
+  // lying under other paper in both flat states is seen by no one.
   Narrow n(60.0);
+  auto everywhere = [](int, double x, double y) { return std::abs(x) <= 60 && std::abs(y) <= 100; };
+  const SeenCells before = seen_cells(n.design.mechanism, everywhere);
   const RefinementReport report = refine(n.design, n.source, n.target);
-  EXPECT_TRUE(report.cropped_patches.empty());
-  EXPECT_TRUE(n.design.outlines.empty());
-  EXPECT_EQ(report.removed_mm2, 0.0);
+  EXPECT_FALSE(report.cropped_patches.empty());
+  EXPECT_GT(report.removed_mm2, 100.0);
+  const SeenCells after = seen_cells(n.design.mechanism, everywhere);
+  for (int s = 0; s < 2; ++s) EXPECT_EQ(after.paper[s], before.paper[s]) << "state " << s;
+}
+
+TEST(Refinement, PaperSeenInsideAPictureIsNeverCut) {
+  // Every example design, against two pictures that each cover part of it:
+  // the picture each flat state shows keeps every cell of paper it had.
+  for (const std::string& name : {"figure9", "vm_on_pm_inner", "sm_on_pm", "ep_on_vm", "five_mechanisms"}) {
+    Design design = example(name);
+    simulate(design);
+    auto picture = [](int state, double x, double y) {
+      return state == 0 ? std::hypot(x - 10, y) <= 45 : std::abs(x) + std::abs(y + 10) <= 55;
+    };
+    Pattern source = load_pattern(write_picture(name + "_seen_source", [&](double x, double y) { return picture(0, x, y); }));
+    Pattern target = load_pattern(write_picture(name + "_seen_target", [&](double x, double y) { return picture(1, x, y); }));
+    PageOptions page;
+    page.margin_mm = 5.0;
+    place_on_page(source, target, page);
+    // Pictures are rasters with simplified outlines: judge only cells well inside them.
+    auto clearly_inside = [&](int state, double x, double y) {
+      return picture(state, x, y) && picture(state, x + 2, y) && picture(state, x - 2, y) && picture(state, x, y + 2) &&
+             picture(state, x, y - 2);
+    };
+    const SeenCells before = seen_cells(design.mechanism, clearly_inside);
+    const RefinementReport report = refine(design, source, target);
+    const SeenCells after = seen_cells(design.mechanism, clearly_inside);
+    EXPECT_FALSE(report.cropped_patches.empty()) << name;
+    for (int s = 0; s < 2; ++s) {
+      EXPECT_EQ(after.in_picture[s], before.in_picture[s]) << name << " state " << s;
+      EXPECT_LE(after.paper[s], before.paper[s]) << name << " state " << s;
+    }
+  }
 }
 
 TEST(Refinement, KeepsTheGlueOfEveryGluedPatch) {
   // ep_on_pm: extended patches glued onto the root; pictures far narrower
-  // than the paper still leave every glued patch its whole glue area.
+  // than the paper still leave every glued patch enough glue on its host.
   Design design = example("ep_on_pm");
   simulate(design);
-  const Design whole = design;
   Pattern source = load_pattern(write_picture("glue_source", [](double x, double y) { return std::abs(x) <= 5 && std::abs(y) <= 5; }));
   Pattern target = load_pattern(write_picture("glue_target", [](double x, double y) { return std::abs(x) <= 5 && std::abs(y) <= 5; }));
   PageOptions page;
   page.margin_mm = 5.0;
   place_on_page(source, target, page);
-  const RefinementReport report = refine(design, source, target);
-  ASSERT_FALSE(report.undone) << report.undone_why;
+  const Design whole = design;
+  const RefineOptions options;
+  const RefinementReport report = refine(design, source, target, options);
   ASSERT_FALSE(report.cropped_patches.empty());
   for (const Patch& p : design.mechanism.patches) {
     if (p.glued_to < 0) continue;
-    // Each corner of the original glued patch that lay on its base still
-    // lies on paper of both (the glue region is intact).
-    const Patch& was = whole.mechanism.patches[static_cast<size_t>(p.id)];
-    const Patch& base_was = whole.mechanism.patches[static_cast<size_t>(p.glued_to)];
     const Patch& base = design.mechanism.patches[static_cast<size_t>(p.glued_to)];
-    for (const Vec2& v : was.polygon)
-      if (inside_or_on(base_was.polygon, v, 1e-6)) {
-        EXPECT_TRUE(inside_or_on(p.polygon, v, 1e-6)) << "patch " << p.id;
-        EXPECT_TRUE(inside_or_on(base.polygon, v, 1e-6)) << "base " << base.id << " of patch " << p.id;
+    const double overlap_before =
+        overlap_area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon,
+                     whole.mechanism.patches[static_cast<size_t>(p.glued_to)].polygon);
+    // Glue on both pieces: at least the minimum, or all there was.
+    EXPECT_GE(overlap_area(p.polygon, base.polygon) + 1e-6, std::min(options.min_glue_mm2, overlap_before))
+        << "patch " << p.id;
+  }
+}
+
+TEST(Refinement, LeavesNoStripNarrowerThanAKnifeCuts) {
+  // The redundant bands cut away leave hinge strips, and the bridges that
+  // join a patch's parts: none of them narrower than a knife cuts.
+  Narrow n;
+  const RefineOptions options;
+  refine(n.design, n.source, n.target, options);
+  for (const Patch& p : n.design.mechanism.patches) {
+    if (p.role == PatchRole::Tab) continue;
+    // Every paper point lies in a square of nearly the minimum strip width
+    // that is all paper (pm_root's hinges run along x, so its strips and
+    // bridges are axis-aligned here).
+    const double h = 0.4 * options.craft.min_strip_mm;
+    auto all_paper = [&](double cx, double cy) {
+      for (double dy = -h; dy <= h + 1e-9; dy += h / 2)
+        for (double dx = -h; dx <= h + 1e-9; dx += h / 2)
+          if (!in_polygon(p.polygon, cx + dx, cy + dy)) return false;
+      return true;
+    };
+    Eigen::AlignedBox2d box;
+    for (const Vec2& v : p.polygon) box.extend(v);
+    int narrow = 0;
+    for (double y = box.min().y() + 0.25; y < box.max().y(); y += 1.0)
+      for (double x = box.min().x() + 0.25; x < box.max().x(); x += 1.0) {
+        if (!in_polygon(p.polygon, x, y)) continue;
+        bool in_a_wide_part = false;
+        for (double cy = y - h; cy <= y + h + 1e-9 && !in_a_wide_part; cy += h / 8)
+          for (double cx = x - h; cx <= x + h + 1e-9 && !in_a_wide_part; cx += h / 8) in_a_wide_part = all_paper(cx, cy);
+        narrow += !in_a_wide_part;
       }
+    EXPECT_EQ(narrow, 0) << "patch " << p.id << ": points of paper in no strip as wide as a knife cuts";
   }
 }
 

@@ -1,57 +1,68 @@
-// Patch refinement (paper section 4.3): cut away the paper that shows
-// outside both pictures. A point of a patch is redundant when, in each flat
-// state, it lies outside that state's picture; what one state needs is
-// never cut for the other's sake. Some paper is kept whatever the pictures:
-//   - a strip along every hinge of the patch (so no hinge is ever lost, not
-//     even in part),
-//   - a strip around every slit, and slide patches whole (a slide patch is
-//     never shorter than its slit needs),
-//   - the glue: where the patch is glued onto another, and where others are
-//     glued onto it,
-//   - the ground (it is the page) and the pull-tab.
-// A patch must stay one piece: when the kept paper falls apart, the patch
-// keeps the convex hull of it instead (the patches the tree builds are
-// convex quadrilaterals, so that is one piece too), and holes are filled
-// (no windows cut inside a patch). The booleans are CGAL's, exact.
+// Patch refinement (paper section 4.3, with a stricter rule): cut away the
+// paper no reader needs. A point of a patch is needed when, in some flat
+// state, it is seen from above and lies inside that state's picture; all
+// other paper is cut, whether it shows outside a picture (redundant paper the
+// reader sees) or lies hidden under other paper. Visibility is exact: each
+// patch's height just inside the motion is an affine function over the page
+// (flat_state.h), so where another patch lies above it is a half-plane, and
+// V-folds that change the order across an overlap are followed point by
+// point. Since the top paper at every picture point is kept, the picture
+// each state shows never loses paper.
 //
-// The refined design is checked again (kinematic invariants and collisions
-// over the motion, with the design's ground-collision option); if it failed,
-// refinement is undone and the report says why.
+// Some paper is kept whatever the pictures, only as far as the mechanism
+// needs it:
+//   - a strip along every hinge of the patch, `CraftLimits::min_strip_mm`
+//     wide (no hinge is ever shortened);
+//   - a strip around every slit, and slide patches whole (a slide patch is
+//     never shorter than its slit needs);
+//   - the glue between a piece and the patch it is glued onto: where either
+//     of them keeps paper anyway, or their whole overlap when that leaves
+//     too little to hold;
+//   - the pull-tab.
+// The ground is cropped too: it is printed and glued onto the page.
+//
+// What is left must be paper a person can cut: strips narrower than
+// `min_strip_mm` are dropped unless a reader sees them inside a picture,
+// notches narrower than `min_notch_mm` are filled, holes are filled, and a
+// patch stays one piece (when the kept paper falls apart, each part is
+// joined to the largest by the shortest strip a knife can cut). Booleans are CGAL's, exact; the
+// morphology (min widths) is Clipper's offsetting.
+//
+// Each cut is checked on its own (hinges, slits, a simple outline) and the
+// refined design as a whole again (kinematic invariants, collisions over the
+// motion with the design's ground option). A cut that breaks a rule is
+// undone for its patch alone, and the report says which patch and why.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "popup/craft_limits.h"
 #include "popup/design_file.h"
+#include "popup/fidelity.h"
 #include "popup/pattern.h"
 
 namespace popup {
 
 struct RefineOptions {
-  double hinge_strip_mm = 3.0;  // paper kept on each side of a hinge
-  double slit_strip_mm = 3.0;   // paper kept around a slit
+  CraftLimits craft;
   double min_piece_mm2 = 1.0;   // smaller leftovers are dropped
   double min_gain_mm2 = 1.0;    // a patch is only cut when it loses at least this
+  double min_glue_mm2 = 40.0;   // a glued piece keeps at least this much of its overlap
 };
 
-// Areas in mm^2 of the picture patches (the tab left out), per flat state
-// (0 untransformed, 1 transformed): paper outside the picture (redundant)
-// and picture no paper covers (unrepresented); exact, from CGAL's booleans.
-struct CoverageAreas {
-  double redundant[2] = {0.0, 0.0};
-  double unrepresented[2] = {0.0, 0.0};
-  double paper = 0.0;  // total area of the picture patches
+// A patch whose cut was undone, and why.
+struct KeptWhole {
+  int patch = -1;
+  std::string why;
 };
 
 struct RefinementReport {
   CoverageAreas before, after;
   std::vector<int> cropped_patches;
+  std::vector<KeptWhole> kept_whole;  // cuts undone, each for its patch alone
   double removed_mm2 = 0.0;
-  bool undone = false;     // the refined design failed its checks
-  std::string undone_why;  // which check, when undone
 };
-
-CoverageAreas coverage_areas(const Mechanism& mechanism, const Pattern& source, const Pattern& target);
 
 // Refines `design` in place: sets design.outlines and the mechanism's
 // polygons, design.refinement (the report as JSON) and returns the report.
