@@ -8,7 +8,8 @@ blend_samples/pictures/:
   with an analytic signed distance (antialiased edge), a solid fill colour,
   a soft diagonal gradient and soft stripes (so that texture painting and
   face flips can be checked: the pattern is not mirror-symmetric).
-* car, robot, egg, chick, caterpillar, butterfly, balloon, rocket: OpenMoji
+* car, robot, egg, chick, caterpillar, butterfly, balloon, rocket, penguin,
+  bear, heart, rose: OpenMoji
   colour SVGs (CC BY-SA 4.0), rasterised from the copies committed in
   blend_samples/pictures/openmoji/ (see the README there for the source).
 
@@ -58,6 +59,10 @@ OPENMOJI = {
     "butterfly": ("1F98B", "butterfly"),
     "balloon": ("1F388", "balloon"),
     "rocket": ("1F680", "rocket"),
+    "penguin": ("1F427", "penguin"),
+    "bear": ("1F43B", "bear"),
+    "heart": ("2764", "red heart"),
+    "rose": ("1F339", "rose"),
 }
 SHAPES = ("disk", "triangle", "square")
 

@@ -126,7 +126,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   auto rule_out = [](Individual& d) {
     d.terms = EnergyTerms{};
     d.terms.valid = false;
-    d.terms.E = kInvalidEnergy;
+    d.terms.E = d.terms.objective = kInvalidEnergy;
     d.rastered = d.shaped = d.collides_checked = false;
   };
 
@@ -255,6 +255,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
     if (collision.require_step_bound && largest_step > collision.max_step_mm) {
       d.terms.collision_free = false;
       d.terms.E += kCollisionPenalty;
+      d.terms.objective += kCollisionPenalty;
       return;
     }
     // The flat states themselves are contacts, not crossings.
@@ -281,7 +282,10 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
     if (first_triangle.back() > 0xffff) {
       // Beyond the kernel's 16-bit triangle indices: test this one here.
       d.terms.collision_free = find_collisions(m, collision).collision_free;
-      if (!d.terms.collision_free) d.terms.E += kCollisionPenalty;
+      if (!d.terms.collision_free) {
+        d.terms.E += kCollisionPenalty;
+        d.terms.objective += kCollisionPenalty;
+      }
       return;
     }
     const std::vector<std::vector<bool>> exempt = exempt_body_pairs(m);
@@ -353,6 +357,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
       EnergyTerms& t = all[checked[c]].terms;
       t.collision_free = false;
       t.E += kCollisionPenalty;
+      t.objective += kCollisionPenalty;
     }
 
   std::vector<EnergyTerms> out;

@@ -1,8 +1,56 @@
 #include "popup/design_from_pictures.h"
 
+#include <algorithm>
+
 #include "popup/error.h"
 
 namespace popup {
+
+namespace {
+
+// One of the search's designs, finished: simulated, refined, and what a
+// reader sees of it.
+struct Finished {
+  Design design;
+  const Solution* solution = nullptr;
+  double rank = 0.0;  // lower is better
+};
+
+Finished finish(const Solution& solution, const Design& common, const Pattern& source, const Pattern& target,
+                const DesignOptions& options) {
+  Finished f{common, &solution};
+  Design& design = f.design;
+  design.tree = solution.tree;
+  simulate(design);
+  // The energy stays the search's, so that the design and its alternatives
+  // rank on one scale; the refined patches' own energy goes in the
+  // refinement report. (It is no fair score of the cut: the published
+  // energy normalises the areas by the paper's, which cutting shrinks.)
+  design.energy = solution.energy;
+  if (options.refine) {
+    const RefinementReport report = refine(design, source, target, options.refinement);
+    if (!report.cropped_patches.empty())
+      design.refinement["energy"] =
+          energy_to_json(EnergyModel(source, target, final_energy_options(options.solve)).evaluate(design.mechanism));
+  }
+  design.fidelity = fidelity(design.mechanism, source, target);
+  // The fast preset ranks by what is seen once refined (the Seen objective
+  // with the exact IoU of the refined design); the paper's by its energy.
+  const EnergyTerms& e = solution.energy;
+  const bool free = e.collision_free && e.valid;
+  if (options.solve.preset == Preset::Fast) {
+    const EnergyOptions defaults;
+    const double ls = defaults.shape_weight;
+    const double unseen = (1.0 - design.fidelity->iou[0]) + (1.0 - design.fidelity->iou[1]);
+    f.rank = ls * (e.Ec + options.solve.fast_seen_weight * unseen) + (1.0 - ls) * e.Ef;
+  } else {
+    f.rank = e.E;
+  }
+  if (!free) f.rank += kCollisionPenalty;
+  return f;
+}
+
+}  // namespace
 
 Design design_from_pictures(const std::string& source_path, const std::string& target_path,
                             const DesignOptions& options, const ProgressCallback& progress) {
@@ -14,37 +62,34 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   if (result.solutions.empty())
     throw Error("no valid design found for these pictures; try more mechanisms or extended patches");
 
-  const Solution& best = result.solutions.front();
   const SolveOptions& o = options.solve;
-  Design design;
-  design.page_width_mm = options.page.width_mm;
-  design.page_height_mm = options.page.height_mm;
-  design.source = PatternReference{source_path, source.bounds_mm()};
-  design.target = PatternReference{target_path, target.bounds_mm()};
-  design.options = {{"preset", to_string(o.preset)},   {"seed", o.seed},
+  Design common;
+  common.page_width_mm = options.page.width_mm;
+  common.page_height_mm = options.page.height_mm;
+  common.source = PatternReference{source_path, source.bounds_mm()};
+  common.target = PatternReference{target_path, target.bounds_mm()};
+  common.options = {{"preset", to_string(o.preset)},   {"seed", o.seed},
                     {"max_mechanisms", o.max_mechanisms}, {"max_extended", o.max_extended},
                     {"ground_collision", o.ground_collision}, {"time_limit", o.time_limit_s},
                     {"alternatives", o.alternatives}, {"refine", options.refine}};
-  design.tree = best.tree;
-  simulate(design);
-  // The energy stays the search's, so that the design and its alternatives
-  // rank on one scale; the refined patches' own energy goes in the
-  // refinement report. (It is no fair score of the cut: the published
-  // energy normalises the areas by the paper's, which cutting shrinks.)
-  design.energy = best.energy;
-  if (options.refine) {
-    const RefinementReport report = refine(design, source, target, options.refinement);
-    if (!report.cropped_patches.empty())
-      design.refinement["energy"] =
-          energy_to_json(EnergyModel(source, target, final_energy_options(o)).evaluate(design.mechanism));
+
+  std::vector<Finished> finished;
+  for (const Solution& s : result.solutions) finished.push_back(finish(s, common, source, target, options));
+  std::stable_sort(finished.begin(), finished.end(), [](const Finished& a, const Finished& b) { return a.rank < b.rank; });
+
+  Design design = std::move(finished.front().design);
+  for (size_t i = 1; i < finished.size(); ++i) {
+    const Design& alternative = finished[i].design;
+    nlohmann::json entry = {{"energy", energy_to_json(*alternative.energy)},
+                            {"configuration", finished[i].solution->configuration.describe()},
+                            {"linkage_tree", tree_to_json(alternative.tree)},
+                            {"fidelity", to_json(*alternative.fidelity)}};
+    if (!alternative.outlines.empty()) entry["outlines"] = outlines_to_json(alternative.outlines);
+    design.alternatives.push_back(std::move(entry));
   }
-  for (size_t i = 1; i < result.solutions.size(); ++i)
-    design.alternatives.push_back({{"energy", energy_to_json(result.solutions[i].energy)},
-                                   {"configuration", result.solutions[i].configuration.describe()},
-                                   {"linkage_tree", tree_to_json(result.solutions[i].tree)}});
   const SolveStats& stats = result.stats;
   design.solve = {{"preset", to_string(o.preset)},
-                  {"configuration", best.configuration.describe()},
+                  {"configuration", finished.front().solution->configuration.describe()},
                   {"evaluations", stats.evaluations},
                   {"repeats", stats.repeats},
                   {"seconds", stats.seconds},

@@ -55,6 +55,7 @@ EnergyModel::EnergyModel(const Pattern& source, const Pattern& target, const Ene
         const Vec2 p(bounds_[0] + (x + 0.5) * options.raster_mm, bounds_[3] - (y + 0.5) * options.raster_mm);
         masks_[s][static_cast<size_t>(y) * width_ + x] = patterns[s]->inside(p) ? 1 : 0;
       }
+    pattern_cells_[s] = static_cast<long>(std::count(masks_[s].begin(), masks_[s].end(), 1));
     outlines_[s] = describe_shape(patterns[s]->outline_mm(), options.shape_context);
     // Distance to the boundary: to the nearest cell of the other kind.
     cv::Mat inside(height_, width_, CV_8UC1, masks_[s].data()), in_dist, out_dist;
@@ -88,7 +89,7 @@ double EnergyModel::boundary_distance(int state, const Vec2& p) const {
 bool EnergyModel::flat_layouts(const Mechanism& m, FlatLayout layouts[2], double& cell_area, EnergyTerms& terms) const {
   auto invalid = [&] {
     terms.valid = false;
-    terms.E = kInvalidEnergy;
+    terms.E = terms.objective = kInvalidEnergy;
     return false;
   };
   const double total_area = picture_area(m);
@@ -138,6 +139,51 @@ AreaCounts area_counts(const Mechanism& m, const FlatLayout layouts[2], const Vi
   return counts;
 }
 
+VisibilityRaster refined_view(const Mechanism& m, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
+                              const std::vector<unsigned char> masks[2], int state, long& kept) {
+  const int other = 1 - state;
+  VisibilityRaster view = rasters[state];
+  const VisibilityRaster& there = rasters[other];
+  const size_t n = m.patches.size();
+  const std::vector<Pose> end = body_poses(m, 1.0);
+  std::vector<Eigen::AlignedBox2d> boxes(n);
+  std::vector<Pose> to_other(n);
+  for (size_t q = 0; q < n; ++q) {
+    for (const Vec2& v : layouts[state].polygons[q]) boxes[q].extend(v);
+    // Where a point of patch q seen here lies in the other state (the
+    // untransformed state is the flat layout itself).
+    const Pose& pose = end[static_cast<size_t>(m.patches[q].body)];
+    to_other[q] = state == 0 ? pose : pose.inverse();
+  }
+  kept = 0;
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      const size_t k = static_cast<size_t>(y) * view.width + x;
+      if (view.patch[k] < 0 || masks[state][k]) continue;
+      const Vec2 point = view.pixel_centre(x, y);
+      bool needed = false;
+      for (size_t q = 0; q < n && !needed; ++q) {
+        if (boxes[q].isEmpty() || !boxes[q].contains(point) || !contains(layouts[state].polygons[q], point)) continue;
+        // Refinement leaves slide patches whole.
+        needed = m.patches[q].role == PatchRole::Slide;
+        if (needed) break;
+        const Vec3 p = to_other[q] * lift(point);
+        const int col = static_cast<int>(std::floor((p.x() - there.origin_mm.x()) / there.mm_per_px));
+        const int row = static_cast<int>(std::floor((there.origin_mm.y() - p.y()) / there.mm_per_px));
+        if (col < 0 || col >= there.width || row < 0 || row >= there.height) continue;
+        const size_t c = static_cast<size_t>(row) * there.width + col;
+        needed = there.patch[c] == static_cast<int>(q) && masks[other][c];
+      }
+      if (needed) {
+        ++kept;
+      } else {
+        view.patch[k] = -1;
+        view.face[k] = 0;
+      }
+    }
+  return view;
+}
+
 void EnergyModel::add_area_terms(const AreaCounts& counts, double cell_area, EnergyTerms& terms) const {
   double ea = 0.0;
   for (int st = 0; st < 2; ++st) {
@@ -147,8 +193,24 @@ void EnergyModel::add_area_terms(const AreaCounts& counts, double cell_area, Ene
   }
   terms.Ea = ea;
   terms.Ef = static_cast<double>(counts.same_side) * cell_area;
+  if (options_.objective == Objective::Seen)
+    for (int st = 0; st < 2; ++st) {
+      const long shared = pattern_cells_[st] - counts.unrepresented[st];
+      const long either = pattern_cells_[st] + counts.refined_redundant[st];
+      terms.seen_iou[st] = either > 0 ? static_cast<double>(shared) / static_cast<double>(either) : 0.0;
+    }
+  total(terms);
+}
+
+void EnergyModel::total(EnergyTerms& terms) const {
   const double ls = options_.shape_weight;
-  terms.E = ls * (terms.Ec + ea) + (1.0 - ls) * terms.Ef;
+  terms.E = ls * (terms.Ec + terms.Ea) + (1.0 - ls) * terms.Ef;
+  if (options_.objective == Objective::Published) {
+    terms.objective = terms.E;
+    return;
+  }
+  const double unseen = (1.0 - terms.seen_iou[0]) + (1.0 - terms.seen_iou[1]);
+  terms.objective = ls * (terms.Ec + options_.seen_weight * unseen) + (1.0 - ls) * terms.Ef;
 }
 
 std::optional<ShapeDescriptor> EnergyModel::describe_covered(const VisibilityRaster& raster) const {
@@ -164,8 +226,7 @@ std::optional<ShapeDescriptor> EnergyModel::describe_covered(const VisibilityRas
 
 void EnergyModel::set_shape_term(double ec, EnergyTerms& terms) const {
   terms.Ec = ec;
-  const double ls = options_.shape_weight;
-  terms.E = ls * (ec + terms.Ea) + (1.0 - ls) * terms.Ef;
+  total(terms);
 }
 
 void EnergyModel::add_shape_term(const VisibilityRaster rasters[2], EnergyTerms& terms, double give_up_at) const {
@@ -178,12 +239,12 @@ void EnergyModel::add_shape_term(const VisibilityRaster rasters[2], EnergyTerms&
       ec += 1.0;
     }
     set_shape_term(ec, terms);
-    if (terms.E >= give_up_at) return;
+    if (terms.objective >= give_up_at) return;
   }
 }
 
 bool EnergyModel::give_up(EnergyTerms& terms, double give_up_at) {
-  if (terms.E < give_up_at) return false;
+  if (terms.objective < give_up_at) return false;
   terms.complete = false;
   return true;
 }
@@ -195,16 +256,29 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
   if (!flat_layouts(m, layouts, cell_area, terms)) return terms;
   const VisibilityRaster rasters[2] = {visibility(layouts[0], options_.raster_mm, bounds_),
                                        visibility(layouts[1], options_.raster_mm, bounds_)};
-  add_area_terms(area_counts(m, layouts, rasters, masks_), cell_area, terms);
-  if (give_up(terms, give_up_at)) return terms;
-  add_shape_term(rasters, terms, give_up_at);
+  AreaCounts counts = area_counts(m, layouts, rasters, masks_);
+  if (options_.objective == Objective::Seen) {
+    // The shape a reader sees is the refined one: its outline is matched.
+    const VisibilityRaster refined[2] = {refined_view(m, layouts, rasters, masks_, 0, counts.refined_redundant[0]),
+                                         refined_view(m, layouts, rasters, masks_, 1, counts.refined_redundant[1])};
+    add_area_terms(counts, cell_area, terms);
+    if (give_up(terms, give_up_at)) return terms;
+    add_shape_term(refined, terms, give_up_at);
+  } else {
+    add_area_terms(counts, cell_area, terms);
+    if (give_up(terms, give_up_at)) return terms;
+    add_shape_term(rasters, terms, give_up_at);
+  }
   if (give_up(terms, give_up_at)) return terms;
   terms.collision_free = true;
   if (options_.check_collisions) {
     CollisionOptions collision = options_.collision;
     collision.ground_collision = options_.ground_collision;
     terms.collision_free = find_collisions(m, collision).collision_free;
-    if (!terms.collision_free) terms.E += kCollisionPenalty;
+    if (!terms.collision_free) {
+      terms.E += kCollisionPenalty;
+      terms.objective += kCollisionPenalty;
+    }
   }
   return terms;
 }

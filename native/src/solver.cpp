@@ -33,6 +33,7 @@ void SolveOptions::validate() const {
   range("max extended patches", max_extended, 0, 12);
   range("threads", threads, 0, 256);
   range("alternatives", alternatives, 1, 20);
+  if (!(fast_seen_weight >= 0 && fast_seen_weight <= 100)) throw Error("the fast preset's seen weight must be within 0..100");
   if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s)) throw Error("time limit must be 0 (none) or positive seconds");
   range("GA runs", ga_runs, 1, 1000);
   range("GA generations", ga_generations, 1, 100000);
@@ -45,8 +46,16 @@ void SolveOptions::validate() const {
     throw Error("raster resolutions and collision steps must be positive");
 }
 
+// The fast preset ranks by what a reader sees once refined; the paper's by
+// its published energy.
+void set_objective(const SolveOptions& options, EnergyOptions& energy) {
+  energy.objective = options.preset == Preset::Fast ? Objective::Seen : Objective::Published;
+  energy.seen_weight = options.fast_seen_weight;
+}
+
 EnergyOptions search_energy_options(const SolveOptions& options) {
   EnergyOptions search;
+  set_objective(options, search);
   search.raster_mm = options.search_raster_mm;
   search.ground_collision = options.ground_collision;
   search.collision.max_step_mm = options.search_collision_step_mm;
@@ -58,6 +67,7 @@ EnergyOptions search_energy_options(const SolveOptions& options) {
 
 EnergyOptions final_energy_options(const SolveOptions& options) {
   EnergyOptions energy;
+  set_objective(options, energy);
   energy.raster_mm = options.final_raster_mm;
   energy.ground_collision = options.ground_collision;
   energy.collision.max_step_mm = options.final_collision_step_mm;
@@ -95,10 +105,21 @@ struct Score {
 // beaten the bound it was given anyway.
 Score score_of(const EnergyTerms& e) {
   if (!e.valid) return Score{};
-  return Score{e.complete && e.collision_free ? 0 : 1, e.E};
+  return Score{e.complete && e.collision_free ? 0 : 1, e.objective};
 }
 
 constexpr double kNoBound = 1e300;
+
+// The paper's energy terms of a design ranked by another objective.
+EnergyTerms with_published_energy(const EnergyTerms& ranked, EnergyTerms published) {
+  published.objective = ranked.objective;
+  published.seen_iou[0] = ranked.seen_iou[0];
+  published.seen_iou[1] = ranked.seen_iou[1];
+  published.collision_free = ranked.collision_free;
+  published.complete = ranked.complete;
+  if (!ranked.collision_free) published.E += kCollisionPenalty;
+  return published;
+}
 
 struct Cancelled {};
 
@@ -215,6 +236,14 @@ class Search {
     const EnergyOptions search = search_energy_options(options);
     search_model_ = std::make_unique<EnergyModel>(source, target, search);
     final_model_ = std::make_unique<EnergyModel>(source, target, final_energy_options(options));
+    if (search.objective != Objective::Published) {
+      // The designs reported carry the paper's energy beside the objective
+      // they were ranked by; the collisions were checked already.
+      EnergyOptions published = final_energy_options(options);
+      published.objective = Objective::Published;
+      published.check_collisions = false;
+      published_model_ = std::make_unique<EnergyModel>(source, target, published);
+    }
     space_ = search_space(source, target, options);
     threads_ = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     pool_ = std::make_unique<WorkerPool>(threads_);
@@ -223,6 +252,9 @@ class Search {
     // NOTES.md, one H100 beside 16 cores): the paper preset's populations.
     // The fast preset's batches are too small to pay for the transfers.
     if (options.device == Device::Cuda) {
+      if (search.objective != Objective::Published)
+        throw Error("the GPU evaluates the published energy only: use --preset paper with --device cuda, "
+                    "or --device cpu (or auto) for the fast preset");
       gpu_ = std::make_unique<GpuEvaluator>(*search_model_);
     } else if (options.device == Device::Auto && options.preset == Preset::Paper &&
                gpu_unavailable_reason().empty()) {
@@ -259,7 +291,7 @@ class Search {
   ProgressCallback progress_;
   Clock::time_point start_;
   std::mt19937_64 rng_;
-  std::unique_ptr<EnergyModel> search_model_, final_model_;
+  std::unique_ptr<EnergyModel> search_model_, final_model_, published_model_;
   std::unique_ptr<GpuEvaluator> gpu_;
   SearchSpace space_;
   BuildOptions build_;
@@ -647,7 +679,9 @@ class Search {
           s.genes = ranked[i].genes;
           try {
             s.tree = decode(s.configuration, s.genes, space_);
-            s.energy = final_model_->evaluate(build_mechanism(s.tree));
+            const Mechanism m = build_mechanism(s.tree);
+            s.energy = final_model_->evaluate(m);
+            if (published_model_) s.energy = with_published_energy(s.energy, published_model_->evaluate(m));
             checked[i] = std::move(s);
           } catch (const std::exception&) {
           }

@@ -1,6 +1,9 @@
 // From two picture files to a finished design: load and place the pictures,
-// solve, simulate the best design, refine its patches (refinement.h) and
-// score the refined design again. The command line and the Python module
+// solve, then simulate and refine (refinement.h) each design the search
+// returned, measure what a reader sees of it (fidelity.h) and rank them: the
+// fast preset by its Seen objective with the refined designs' exact IoU, the
+// paper preset by the published energy. The best is the design; the others
+// are its alternatives, with their outlines and fidelity. The command line and the Python module
 // both make their designs here.
 #pragma once
 

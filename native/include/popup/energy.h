@@ -12,6 +12,18 @@
 // kInvalidEnergy, and the solver ranks by those tiers before E (Ea has no
 // upper bound when very little paper meets a large pattern).
 //
+// What the search ranks by (EnergyTerms::objective) is the published E, or,
+// for the default preset, the same sum with Ea replaced by what a reader
+// sees once refinement (refinement.h) has cut the paper no one needs:
+//   Seen = ls (Ec' + ws sum_s (1 - IoU_s)) + (1 - ls) Ef,
+// IoU_s of the refined silhouette against the pattern and Ec' the shape
+// context of the refined silhouette's outline, both estimated on the
+// rasters: a covered cell outside the pattern stays covered after
+// refinement when some paper there is what the other state shows inside its
+// pattern. (Under Seen, E is the published sum over Ec', not the paper's E;
+// the solver reports the paper's E of its designs separately.) Published Ea weighs redundancy at 0.1 and divides it by the total
+// paper area, so stacked paper hides it; 1 - IoU counts it as a reader does.
+//
 // The areas come from rasters of the flat states (flat_state.h) on one grid
 // for both patterns, over the frame a design must stay in; the resolution is
 // an option. A design that leaves the frame is invalid.
@@ -32,9 +44,16 @@ namespace popup {
 constexpr double kCollisionPenalty = 1000.0;
 constexpr double kInvalidEnergy = 1e6;
 
+enum class Objective {
+  Published,  // the paper's E
+  Seen        // E with Ea replaced by the refined silhouette's IoU deficit
+};
+
 struct EnergyOptions {
   double shape_weight = 0.4;      // ls
   double redundant_weight = 0.1;  // la
+  Objective objective = Objective::Published;
+  double seen_weight = 1.0;  // ws
   double raster_mm = 1.0;
   // Designs must stay, in both flat states, inside the frame: the two shapes'
   // bounding boxes grown by this fraction of their larger extent.
@@ -48,6 +67,11 @@ struct EnergyOptions {
 
 struct EnergyTerms {
   double E = 0.0, Ec = 0.0, Ea = 0.0, Ef = 0.0;
+  // What the search ranks by: E, or the Seen sum (EnergyOptions::objective);
+  // collisions and invalid designs score as for E.
+  double objective = 0.0;
+  // Seen only: each state's IoU once refined, estimated on the rasters.
+  double seen_iou[2] = {0.0, 0.0};
   bool collision_free = false;
   bool valid = true;
   // False when evaluation stopped early because the design could not beat
@@ -61,14 +85,24 @@ struct EnergyTerms {
 
 // What the area and flip terms count on the two rasters: per state the
 // pixels covered outside the pattern and the pattern's pixels left bare, and
-// the pixels that show the same side of one patch in both states.
+// the pixels that show the same side of one patch in both states; for the
+// Seen objective also the covered pixels outside the pattern that stay
+// covered once refined.
 struct AreaCounts {
   long redundant[2] = {0, 0};
   long unrepresented[2] = {0, 0};
   long same_side = 0;
+  long refined_redundant[2] = {0, 0};
 };
 AreaCounts area_counts(const Mechanism& mechanism, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
                        const std::vector<unsigned char> masks[2]);
+// The view of flat state `state` once refined: the covered cells outside its
+// pattern are cleared unless some paper there is what the other state shows
+// inside its pattern (refinement.h keeps exactly that paper, less its craft
+// limits); `kept` counts those left.
+VisibilityRaster refined_view(const Mechanism& mechanism, const FlatLayout layouts[2],
+                              const VisibilityRaster rasters[2], const std::vector<unsigned char> masks[2], int state,
+                              long& kept);
 
 // The two patterns as the energy sees them: masks on the evaluation grid and
 // outline descriptors, computed once per solve and shared by every
@@ -98,7 +132,7 @@ class EnergyModel {
   std::optional<ShapeDescriptor> describe_covered(const VisibilityRaster& raster) const;
   const ShapeDescriptor& pattern_descriptor(int state) const { return outlines_[state]; }
   void set_shape_term(double ec, EnergyTerms& terms) const;
-  // True (and `terms` marked incomplete) when E has reached `give_up_at`.
+  // True (and `terms` marked incomplete) when the objective has reached `give_up_at`.
   static bool give_up(EnergyTerms& terms, double give_up_at);
   const EnergyOptions& options() const { return options_; }
   // The frame and grid: [xmin, ymin, xmax, ymax] on the page.
@@ -118,7 +152,9 @@ class EnergyModel {
   int width_ = 0, height_ = 0;
   std::vector<unsigned char> masks_[2];
   std::vector<float> boundary_distance_[2];
+  long pattern_cells_[2] = {0, 0};
   int cell_at(const Vec2& p) const;
+  void total(EnergyTerms& terms) const;  // E and the objective from the terms
   ShapeDescriptor outlines_[2];
 };
 

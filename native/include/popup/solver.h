@@ -9,7 +9,9 @@
 // between runs. A genome met again within a run (a child neither crossed
 // nor mutated) keeps the score it got: evaluated once, the same result.
 //
-// Preset `fast` (the default) grows the tree instead of enumerating it: the
+// Preset `fast` (the default) ranks by what a reader sees once refinement has
+// cut the paper no one needs (energy.h, Objective::Seen), and grows the tree
+// instead of enumerating it: the
 // best root first, then one node at a time, each candidate screened on a
 // few random placements and only the most promising refined by an
 // evolution strategy over the new node's genes and then over all of them;
@@ -79,6 +81,10 @@ struct SolveOptions {
   long long fast_evaluation_budget = 10000;  // growth stops once this many are spent
   int fast_refine_candidates = 3;
   double fast_min_gain = 1e-3;  // the least energy a new node must save
+  // How much the refined silhouette's IoU deficit weighs against the shape
+  // context in the fast preset's objective (energy.h, Objective::Seen).
+  // Measured on the bench pairs: 2.5 gave a mean IoU about 0.04 above 1.0.
+  double fast_seen_weight = 2.5;
 
   // Throws popup::Error naming the option and its allowed range.
   void validate() const;
