@@ -3,9 +3,13 @@ video and the blueprint out.
 
     blender -b --python-exit-code 1 --python addon/popup_cli.py -- SOURCE TARGET --out DIR
         [--preset fast|paper] [--seed N] [--max-mechanisms N] [--max-extended N]
-        [--ground-collision] [--page-size WxH] [--threads N] [--device auto|cpu|cuda] [--time-limit S]
-        [--frames N] [--resolution WxH] [--engine cycles|eevee|workbench] [--samples N]
-        [--thickness MM] [--dpi N]
+        [--no-ground-collision] [--no-refine] [--page-size WxH] [--threads N] [--device auto|cpu|cuda]
+        [--time-limit S] [--dpi N] [--paper a4|letter]
+        [--frames N] [--resolution WxH] [--engine cycles|eevee] [--samples N] [--thickness MM]
+
+The solver's and painter's options, their ranges and defaults, come from the
+option table of the native module (the panel and popup-book solve read it
+too), so the same pictures and settings give the same design everywhere.
 
 Writes DIR/popup.blend, DIR/design.json (with its motion and textures),
 DIR/preview.mp4, DIR/blueprint.pdf and DIR/blueprint.svg; exits 1 with a
@@ -17,9 +21,25 @@ import sys
 
 import bpy
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE"}
 
-ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE", "workbench": "BLENDER_WORKBENCH"}
+
+def the_addon():
+    """The add-on: the one Blender has enabled (installed), used as it is,
+    else this checkout's, registered here. Never registered twice."""
+    names = ["popup_book"] + [n for n in sys.modules if n.startswith("bl_ext.") and n.endswith(".popup_book")]
+    if hasattr(bpy.types.Scene, "popup"):
+        for name in names:
+            if name in sys.modules:
+                print("popup: using the enabled add-on (%s)" % os.path.dirname(sys.modules[name].__file__),
+                      flush=True)
+                return sys.modules[name]
+    sys.path.insert(0, HERE)
+    import popup_book
+    popup_book.register()
+    print("popup: registered the add-on from %s" % os.path.dirname(popup_book.__file__), flush=True)
+    return popup_book
 
 
 def size(text):
@@ -34,38 +54,68 @@ def size(text):
 
 def in_range(kind, lo, hi):
     def parse(text):
-        value = kind(text)
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError("expected a %s, not '%s'" % ("whole number" if kind is int else "number",
+                                                                         text))
         if not lo <= value <= hi:
             raise argparse.ArgumentTypeError("must lie in %s..%s, not %s" % (lo, hi, text))
         return value
     return parse
 
 
-def arguments(argv):
+def page_size(width, height):
+    """--page-size WxH, each side in the table's range."""
+    def parse(text):
+        w, h = size(text)
+        for option, value in ((width, w), (height, h)):
+            in_range(float, option["min"], option["max"])(str(value))
+        return w, h
+    return parse
+
+
+def add_table_options(parser, table):
+    """The solver's and painter's options, from the option table the panel
+    and the command line read too."""
+    for option in table.values():
+        name, flag, kind = option["name"], option["flag"], option["type"]
+        unit = " %s" % option["unit"] if option["unit"] else ""
+        if option["command"] not in ("solve", "paint") and name != "paper" or name in ("page_height", "alternatives"):
+            continue
+        if name == "page_width":
+            height = table["page_height"]
+            parser.add_argument(flag, dest="page_size", type=page_size(option, height),
+                                default=(option["default"], height["default"]),
+                                help="the page, WxH in mm, each %g..%g (default %gx%g)" % (
+                                    option["min"], option["max"], option["default"], height["default"]))
+        elif kind == "bool":
+            parser.add_argument(flag, dest=name, action="store_true", default=option["default"],
+                                help=option["help"] + (" (the default)" if option["default"] else ""))
+            parser.add_argument("--no-" + flag[2:], dest=name, action="store_false",
+                                help="turns it off" + (" (the default)" if not option["default"] else ""))
+        elif kind == "choice":
+            parser.add_argument(flag, dest=name, choices=option["choices"], default=option["default"],
+                                help="%s (default %s)" % (option["help"], option["default"]))
+        else:
+            parser.add_argument(flag, dest=name, type=in_range(int if kind == "int" else float, option["min"],
+                                                               option["max"]),
+                                default=option["default"], help="%s; %g..%g%s (default %g)" % (
+                                    option["help"], option["min"], option["max"], unit, option["default"]))
+
+
+def arguments(argv, table):
     parser = argparse.ArgumentParser(prog="blender -b --python addon/popup_cli.py --",
                                      description="Designs a pop-up from two pictures and writes everything.")
     parser.add_argument("source")
     parser.add_argument("target")
     parser.add_argument("--out", required=True, help="folder for the outputs (made if missing)")
-    parser.add_argument("--preset", choices=("fast", "paper"), default="fast")
-    parser.add_argument("--seed", type=in_range(int, 0, 2 ** 63), default=1)
-    parser.add_argument("--max-mechanisms", type=in_range(int, 1, 5), default=3)
-    parser.add_argument("--max-extended", type=in_range(int, 0, 12), default=6)
-    parser.add_argument("--ground-collision", dest="ground_collision", action="store_true", default=True,
-                        help="the page is an obstacle (the default)")
-    parser.add_argument("--no-ground-collision", dest="ground_collision", action="store_false",
-                        help="parts may swing below the ground (a free-standing piece)")
-    parser.add_argument("--page-size", type=size, default=(210.0, 210.0), help="mm, WxH")
-    parser.add_argument("--threads", type=in_range(int, 0, 256), default=0)
-    parser.add_argument("--device", choices=("auto", "cpu", "cuda"), default="auto",
-                        help="where the search is evaluated (cuda: the GPU, with a module built for it)")
-    parser.add_argument("--time-limit", type=in_range(float, 0, 1e6), default=0.0)
+    add_table_options(parser, table)
     parser.add_argument("--frames", type=in_range(int, 2, 100000), default=48)
     parser.add_argument("--resolution", type=size, default=(640, 480))
     parser.add_argument("--engine", choices=sorted(ENGINES), default="cycles")
     parser.add_argument("--samples", type=in_range(int, 1, 4096), default=16)
     parser.add_argument("--thickness", type=in_range(float, 0, 2), default=0.0, help="paper, mm")
-    parser.add_argument("--dpi", type=in_range(int, 10, 1200), default=150)
     return parser.parse_args(argv)
 
 
@@ -89,24 +139,23 @@ def save_relative(blend, root):
 
 
 def main(argv):
-    args = arguments(argv)
-    import popup_book
-    from popup_book import native, pipeline, render
-
-    popup_book.register()
-    bpy.context.preferences.filepaths.save_version = 0  # no popup.blend1 beside it
+    addon = the_addon()
+    from importlib import import_module
+    native, pipeline, render = (import_module(addon.__name__ + "." + m) for m in ("native", "pipeline", "render"))
     nat = native.require()
+    table = {o["name"]: o for o in nat.option_table()}
+    args = arguments(argv, table)
+    bpy.context.preferences.filepaths.save_version = 0  # no popup.blend1 beside it
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     settings = scene.popup
     settings.source, settings.target = os.path.abspath(args.source), os.path.abspath(args.target)
-    settings.preset, settings.seed = args.preset, args.seed
-    settings.max_mechanisms, settings.max_extended = args.max_mechanisms, args.max_extended
-    settings.ground_collision = args.ground_collision
+    for name in table:
+        if hasattr(args, name) and hasattr(settings, name):
+            setattr(settings, name, getattr(args, name))
     settings.page_width, settings.page_height = args.page_size
-    settings.threads, settings.time_limit = args.threads, args.time_limit
     scene.frame_start, scene.frame_end = 1, args.frames
 
     print("popup: designing %s -> %s" % (args.source, args.target), flush=True)
@@ -128,7 +177,7 @@ def main(argv):
     save_relative(blend, root)  # with the camera and lights
     print("popup: wrote %s" % video, flush=True)
     summary = pipeline.export_blueprint(nat, root, os.path.join(out, "blueprint.pdf"),
-                                        os.path.join(out, "blueprint.svg"))
+                                        os.path.join(out, "blueprint.svg"), args.paper)
     print("popup: wrote %s and %s (%s pages)" % (summary["pdf"], summary["svg"], summary["pages"]), flush=True)
     print("popup: done; everything is in %s" % out)
     return 0

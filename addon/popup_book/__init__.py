@@ -21,22 +21,22 @@ _classes = preferences.classes + operators.classes + panel.classes
 
 
 @persistent
-def _revive_drivers(*_):
-    bake.revive_drivers()
+def _upgrade_old_pull(*_):
+    bake.upgrade_old_pull()
 
 
 def register():
     properties.register()
     for cls in _classes:
         bpy.utils.register_class(cls)
-    bpy.app.handlers.load_post.append(_revive_drivers)
+    bpy.app.handlers.load_post.append(_upgrade_old_pull)
     if hasattr(bpy.data, "objects"):  # not while Blender starts (load_post comes then)
-        bake.revive_drivers()
+        bake.upgrade_old_pull()
 
 
 def unregister():
-    if _revive_drivers in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.remove(_revive_drivers)
+    if _upgrade_old_pull in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_upgrade_old_pull)
     for cls in reversed(_classes):
         bpy.utils.unregister_class(cls)
     properties.unregister()

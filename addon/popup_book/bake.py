@@ -1,22 +1,47 @@
 """Baking a pop-up's motion from its Pull, and re-simulating after edits.
 
-Each hinged patch's rotation about its hinge (local X) is driven by the
-root's Pull through a driver whose F-curve maps t (Pull) to the angle: its
-keyframes (inserted in bulk) are the solver's closed-form kinematics at
-every frame's Pull value, plus an even grid of t for scrubbing in between.
-So keyframing or scrubbing Pull poses the mechanism, and at every frame the
-pose is exact; Re-bake after Pull's F-curve changes refreshes the samples."""
+Pull is an ID custom property of the root (`root["popup_pull"]`), not an
+add-on property, so that a plain Blender (a render-farm worker, a
+colleague without the add-on) evaluates the drivers and plays the motion.
+Each hinged patch's rotation about its hinge (local X) is driven by Pull
+through a driver whose F-curve maps t (Pull) to the angle: its keyframes
+(inserted in bulk) are the solver's closed-form kinematics at every frame's
+Pull value, plus an even grid of t for scrubbing in between. So keyframing
+or scrubbing Pull poses the mechanism, and at every frame the pose is
+exact; Re-bake after Pull's F-curve changes refreshes the samples."""
 import json
+import re
 
 import bpy
 import numpy as np
 
 from . import scene as popup_scene
 
-PULL_PATH = "popup.pull"
+PULL = "popup_pull"
+PULL_PATH = '["%s"]' % PULL
+OLD_PULL_PATH = "popup.pull"  # files made before Pull became a custom property
+FRAME_RANGE = "popup_frame_range"  # the frame range Pull was last baked over
 GRID = 129  # t samples between 0 and 1 besides the frames' own
 LAYER_STEP_MM = 0.02  # between stacked layers, so the flat states do not z-fight
 NEAR_FLAT = 0.02  # how far into the motion the stacking of a flat state is read
+FLAT_TOLERANCE_MM = 0.01  # how far a vertex may lie off its paper's plane
+
+
+def add_pull(root, value=0.0):
+    """Gives the root its Pull property, 0..1, with a tooltip."""
+    root[PULL] = float(value)
+    root.id_properties_ui(PULL).update(min=0.0, max=1.0, soft_min=0.0, soft_max=1.0, default=0.0,
+                                       description="How far the tab is pulled: 0 flat source, 1 flat target")
+
+
+def get_pull(root):
+    return float(root.get(PULL, 0.0))
+
+
+def set_pull(root, value):
+    """Sets Pull and has the drivers that read it evaluated again."""
+    root[PULL] = float(value)
+    root.update_tag()
 
 
 def pull_fcurve(root, create=False, frame_start=1, frame_end=250):
@@ -29,22 +54,56 @@ def pull_fcurve(root, create=False, frame_start=1, frame_end=250):
             return fc
     if not create:
         return None
-    root.popup.pull = 0.0
+    set_pull(root, 0.0)
     root.keyframe_insert(PULL_PATH, frame=frame_start)
-    root.popup.pull = 1.0
+    set_pull(root, 1.0)
     root.keyframe_insert(PULL_PATH, frame=frame_end)
     fc = root.animation_data.action.fcurves.find(PULL_PATH)
     for k in fc.keyframe_points:
         k.interpolation = "BEZIER"
         k.handle_left_type = k.handle_right_type = "AUTO_CLAMPED"
     fc.update()
+    root[FRAME_RANGE] = [frame_start, frame_end]
     return fc
+
+
+def fit_pull_to_frame_range(root, scene):
+    """When the scene's frame range changed since the last bake, moves Pull's
+    keys (and handles) with it, keeping the curve's shape; returns a note
+    saying so, or None."""
+    old = tuple(root[FRAME_RANGE]) if FRAME_RANGE in root else None
+    new = (scene.frame_start, scene.frame_end)
+    fc = pull_fcurve(root)
+    root[FRAME_RANGE] = list(new)
+    if fc is None or old is None or old == new or old[1] <= old[0]:
+        return None
+    scale = (new[1] - new[0]) / (old[1] - old[0])
+
+    def moved(x):
+        return new[0] + (x - old[0]) * scale
+
+    for k in fc.keyframe_points:
+        k.co.x, k.handle_left.x, k.handle_right.x = moved(k.co.x), moved(k.handle_left.x), moved(k.handle_right.x)
+    fc.update()
+    return "fitted Pull's keys from frames %d-%d to %d-%d" % (old[0], old[1], new[0], new[1])
 
 
 def pull_by_frame(root, scene):
     """[(frame, t)] over the scene's frame range, t clamped to 0..1."""
     fc = pull_fcurve(root, create=True, frame_start=scene.frame_start, frame_end=scene.frame_end)
     return [(f, min(1.0, max(0.0, fc.evaluate(f)))) for f in range(scene.frame_start, scene.frame_end + 1)]
+
+
+def range_warnings(by_frame):
+    """What a Pull curve that stops short of either flat state leaves out."""
+    warnings = []
+    (first, t0), (last, t1) = by_frame[0], by_frame[-1]
+    if t0 > 1e-3:
+        warnings.append("Pull is already %.2f on the first frame (%d): the flat source never shows" % (t0, first))
+    if t1 < 1.0 - 1e-3:
+        warnings.append("Pull reaches only %.2f on the last frame (%d): the motion stops before the flat target"
+                        % (t1, last))
+    return warnings
 
 
 def hinge_angles(root, design, ts, native):
@@ -100,8 +159,10 @@ def _drive(obj, root, path, index, ts, values):
 
 
 def bake(root, scene, native):
-    """Bakes every patch from Pull's F-curve; returns [(frame, t)]."""
+    """Bakes every patch from Pull's F-curve, its keys first fitted to a
+    changed frame range; returns ([(frame, t)], notes for the user)."""
     design = popup_scene.design_of(root)
+    fitted = fit_pull_to_frame_range(root, scene)
     by_frame = pull_by_frame(root, scene)
     ts = np.unique(np.concatenate([[t for _, t in by_frame], np.linspace(0.0, 1.0, GRID)]))
     # Neighbours closer than a float32 key can tell apart would make one step.
@@ -114,17 +175,25 @@ def bake(root, scene, native):
             _drive(obj, root, "rotation_euler", 0, ts, angles[pid])
         _drive(obj, root, 'modifiers["Layer offset"].strength', -1, [0.0, 1.0], offsets[pid])
     scene.frame_set(scene.frame_current)
-    return by_frame
+    return by_frame, ([fitted] if fitted else []) + range_warnings(by_frame)
 
 
-def revive_drivers():
-    """Drivers that read Pull before the add-on registered it were marked
-    invalid (a file opened first); they are valid now."""
+def upgrade_old_pull():
+    """Files made when Pull was the add-on's property: their keys and drivers
+    move to the custom property, which a plain Blender evaluates."""
     for obj in bpy.data.objects:
-        if "popup_patch_id" in obj and obj.animation_data:
-            for fc in obj.animation_data.drivers:
-                fc.driver.is_valid = True
-                fc.mute = False
+        anim = obj.animation_data
+        if obj.get("popup") is not None and obj["popup"].get("is_root") and PULL not in obj:
+            add_pull(obj, obj["popup"].get("pull", 0.0))
+        if anim and anim.action:
+            fc = anim.action.fcurves.find(OLD_PULL_PATH)
+            if fc is not None:
+                fc.data_path = PULL_PATH
+        for fc in anim.drivers if anim else ():
+            for var in fc.driver.variables:
+                if var.targets[0].data_path == OLD_PULL_PATH:
+                    var.targets[0].data_path = PULL_PATH
+                    fc.driver.is_valid = True
 
 
 def first_frame_at(by_frame, t):
@@ -132,9 +201,29 @@ def first_frame_at(by_frame, t):
     return next((f for f, value in by_frame if value >= t - 1e-9), None)
 
 
+def moved_off_their_hinges(root):
+    """Patches turned or moved as whole objects in ways the mechanism cannot
+    follow, as messages: a glued patch has no hinge of its own, and a patch
+    only turns about its hinge (its X rotation, which Pull drives)."""
+    problems = []
+    for obj in popup_scene.patch_objects(root).values():
+        basis = obj.matrix_basis
+        if obj["popup_glued"]:
+            off = max(abs(v) for row in (basis - basis.Identity(4)) for v in row)
+            if off > 1e-6:
+                problems.append("'%s' is glued flat onto '%s' and cannot turn or move on its own: undo the "
+                                "transform, or edit its outline in Edit Mode" % (obj.name, obj.parent.name))
+        elif any(abs(v) > 1e-6 for v in (*obj.location, obj.rotation_euler[1], obj.rotation_euler[2])) or \
+                any(abs(v - 1.0) > 1e-6 for v in obj.scale):
+            problems.append("'%s' turns only about its hinge, as Pull drives it: undo the transform, or edit "
+                            "its outline in Edit Mode" % obj.name)
+    return problems
+
+
 def edited_outlines(root):
     """Patch outlines (flat layout, mm) read back from the meshes, undoing the
-    object transforms: [{patch, polygon}] for the patches that changed."""
+    object transforms: [{patch, polygon}] for the patches that changed. A
+    patch that is no longer one flat face is refused, by name."""
     design = popup_scene.design_of(root)
     stored = {p["id"]: np.asarray(p["polygon"], dtype=float) for p in design["patches"]}
     outlines = {o["patch"]: o for o in design.get("outlines", [])}
@@ -148,6 +237,11 @@ def edited_outlines(root):
             raise ValueError("patch '%s' must stay one face (it has %d)" % (obj.name, len(mesh.polygons)))
         frame = popup_scene.flat_frame(obj)
         local = np.array([mesh.vertices[v].co for v in mesh.polygons[0].vertices]) / popup_scene.MM
+        off_plane = np.abs(local[:, 2])
+        if off_plane.max() > FLAT_TOLERANCE_MM:
+            raise ValueError("patch '%s' is paper and must stay flat: vertex %d lies %.1f mm off its plane "
+                             "(move it back, or scale the vertices to 0 along the patch's Z in Edit Mode)"
+                             % (obj.name, mesh.polygons[0].vertices[int(off_plane.argmax())], off_plane.max()))
         flat = (frame @ np.c_[local, np.ones(len(local))].T).T[:, :2]
         before = popup_scene.counter_clockwise(stored[pid])
         if len(before) != len(flat) or np.abs(popup_scene.counter_clockwise(flat) - before).max() > 1e-4:
@@ -155,25 +249,44 @@ def edited_outlines(root):
     return [outlines[k] for k in sorted(outlines)]
 
 
+def named_by_object(message, root):
+    """A solver message with its patches ("patch 3 (T2 of node 0)") named by
+    the objects the user sees."""
+    names = {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
+    return re.sub(r"\bpatch (\d+)(?: \([^)]*\))?",
+                  lambda m: "'%s'" % names[int(m.group(1))] if int(m.group(1)) in names else m.group(0), message)
+
+
+def frames_of(by_frame, first_t, last_t):
+    """The frames whose Pull lies in [first_t, last_t], as text."""
+    frames = [f for f, t in by_frame if first_t - 1e-9 <= t <= last_t + 1e-9]
+    if not frames:
+        before = [f for f, t in by_frame if t < first_t]
+        return "between frames %d and %d" % (before[-1], before[-1] + 1) if before and before[-1] < by_frame[-1][0] \
+            else "beyond this Pull's range"
+    return "at frame %d" % frames[0] if len(frames) == 1 else "from frame %d to %d" % (frames[0], frames[-1])
+
+
 def collision_messages(root, report, by_frame):
-    """The check report's collisions, by patch name and Pull frame."""
+    """The check report's collisions, by object name, frames and Pull."""
     names = {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
     messages = []
     for c in report["collisions"]:
         i, j = c["patches"]
-        frame = first_frame_at(by_frame, c["first_t"])
         other = "the page" if j is None else "'%s'" % names.get(j, j)
-        when = "at frame %d" % frame if frame is not None else "beyond this Pull's range"
-        messages.append("'%s' collides with %s %s (t = %.3f to %.3f)"
-                        % (names.get(i, i), other, when, c["first_t"], c["last_t"]))
+        pull = "Pull %.3f" % c["first_t"] if c["last_t"] - c["first_t"] < 5e-4 else \
+            "Pull %.3f to %.3f" % (c["first_t"], c["last_t"])
+        messages.append("'%s' collides with %s %s (%s)"
+                        % (names.get(i, i), other, frames_of(by_frame, c["first_t"], c["last_t"]), pull))
     return messages
 
 
 def check(root, scene, native):
     """What is wrong with the pop-up's mechanism, as messages (none: all good)."""
     report = json.loads(native.check(root.popup.design))
-    problems = collision_messages(root, report, pull_by_frame(root, scene))
-    problems += report["invariants"]["failures"]
+    problems = moved_off_their_hinges(root)
+    problems += collision_messages(root, report, pull_by_frame(root, scene))
+    problems += [named_by_object(f, root) for f in report["invariants"]["failures"]]
     if report["degrees_of_freedom"] != 1:
         problems.append("%d degrees of freedom (one expected)" % report["degrees_of_freedom"])
     return problems
@@ -181,19 +294,26 @@ def check(root, scene, native):
 
 def resimulate(root, scene, native):
     """Reads the edited geometry back, rechecks the mechanism with the solver
-    and re-bakes. Returns (collisions as messages, [(frame, t)]). A broken
-    hinge or an invalid outline raises the solver's error (nothing changes)."""
+    and re-bakes. Returns (collisions and bake notes as messages,
+    [(frame, t)]). A patch moved off its hinge, a broken hinge or an invalid
+    outline raises, naming the objects (nothing changes)."""
+    moved = moved_off_their_hinges(root)
+    if moved:
+        raise ValueError("; ".join(moved))
     design = popup_scene.design_of(root)
     design["outlines"] = edited_outlines(root)
     for key in ("patches", "hinges", "slits", "motion"):
         design.pop(key, None)
-    native.validate_design(json.dumps(design))  # a broken hinge or a bad outline stops here
+    try:
+        native.validate_design(json.dumps(design))  # a broken hinge or a bad outline stops here
+    except native.PopupError as error:
+        raise ValueError(named_by_object(str(error), root)) from None
     updated = json.loads(native.simulate(json.dumps(design)))
     report = json.loads(native.check(json.dumps(updated)))
     root.popup.design = json.dumps(updated)
     _refresh_uvs(root, updated)
-    by_frame = bake(root, scene, native)
-    return collision_messages(root, report, by_frame), by_frame
+    by_frame, notes = bake(root, scene, native)
+    return collision_messages(root, report, by_frame), notes, by_frame
 
 
 def _refresh_uvs(root, design):

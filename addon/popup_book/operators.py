@@ -8,7 +8,7 @@ import traceback
 import bpy
 from bpy.props import IntProperty
 
-from . import bake, native, pipeline, preferences, render, scene as popup_scene
+from . import bake, native, pipeline, preferences, render, scene as popup_scene, viewport
 
 
 def _message(error):
@@ -28,6 +28,33 @@ def reported(method):
             return {"CANCELLED"}
     wrapper.__name__, wrapper.__doc__ = method.__name__, method.__doc__
     return wrapper
+
+
+STATUS_SECONDS = 12.0  # how long a result stays in the status bar
+
+
+def announce(operator, context, level, text):
+    """One result, where the user looks: a report (the status bar's banner
+    and the Info editor), the status bar's text for a while, and the panel's
+    last-result line."""
+    operator.report({level}, text)
+    context.window_manager.popup_progress.last_result = text
+    workspace = getattr(context, "workspace", None)
+    if workspace is not None and not bpy.app.background:
+        workspace.status_text_set(text)
+
+        def clear():
+            if workspace.name in bpy.data.workspaces:
+                workspace.status_text_set(None)
+        bpy.app.timers.register(clear, first_interval=STATUS_SECONDS)
+
+
+def output_path(path, what):
+    """An output path as an absolute one; '//' needs a saved file."""
+    if path.startswith("//") and not bpy.data.filepath:
+        raise ValueError("the %s path '%s' is relative to the .blend, which is not saved yet: save the file "
+                         "first, or choose a folder for the %s" % (what, path, what))
+    return os.path.abspath(bpy.path.abspath(path))
 
 
 def active_root(context):
@@ -71,6 +98,13 @@ class SolveJob(threading.Thread):
 _running = None  # the SolveJob of the Generate in progress, if any
 
 
+def generate_request(settings):
+    """Everything a Generate uses, read once when it starts: an undo or an
+    edit of the panel during the solve changes nothing of this one."""
+    return {"solve": pipeline.solve_arguments(settings, preferences.device()), "dpi": settings.dpi,
+            "thickness": settings.thickness}
+
+
 class POPUP_OT_generate(bpy.types.Operator):
     """Design a pop-up from the two pictures (Esc cancels, keeping the best so far)"""
     bl_idname = "popup.generate"
@@ -85,10 +119,10 @@ class POPUP_OT_generate(bpy.types.Operator):
     def execute(self, context):
         """The synchronous path (headless, or called from a script): prints progress."""
         nat = native.require()
-        arguments = pipeline.solve_arguments(context.scene.popup, preferences.device())
+        request = generate_request(context.scene.popup)
         progress = pipeline.Progress(echo=True)
-        design_text = pipeline.solve(nat, arguments, progress)
-        return self._finish(context, design_text, progress)
+        design_text = pipeline.solve(nat, request["solve"], progress)
+        return self._finish(context, request, design_text, progress)
 
     def invoke(self, context, event):
         if bpy.app.background:
@@ -99,7 +133,8 @@ class POPUP_OT_generate(bpy.types.Operator):
     def _start(self, context):
         global _running
         native.require()
-        _running = SolveJob(pipeline.solve_arguments(context.scene.popup, preferences.device()))
+        self._request = generate_request(context.scene.popup)
+        _running = SolveJob(self._request["solve"])
         _running.start()
         wm = context.window_manager
         wm.popup_progress.running = True
@@ -120,16 +155,14 @@ class POPUP_OT_generate(bpy.types.Operator):
         best = job.progress.best_energy
         shown.best_energy = -1.0 if best is None or best != best else best
         shown.elapsed = job.progress.elapsed()
-        for area in context.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
+        _redraw_3d_views(context)
         if job.is_alive():
             return {"RUNNING_MODAL"}
         self._stop(context)
         if job.error is not None:
-            self.report({"ERROR"}, _message(job.error))
+            announce(self, context, "ERROR", _message(job.error))
             return {"CANCELLED"}
-        return self._finish_reported(context, job.result, job.progress)
+        return self._finish_reported(context, self._request, job.result, job.progress)
 
     def cancel(self, context):
         if _running is not None:
@@ -144,24 +177,40 @@ class POPUP_OT_generate(bpy.types.Operator):
         context.window_manager.popup_progress.running = False
 
     @reported
-    def _finish_reported(self, context, design_text, progress):
-        return self._finish(context, design_text, progress)
+    def _finish_reported(self, context, request, design_text, progress):
+        return self._finish(context, request, design_text, progress)
 
-    def _finish(self, context, design_text, progress):
-        settings = context.scene.popup
-        name = os.path.splitext(os.path.basename(settings.source))[0] + " to " + \
-            os.path.splitext(os.path.basename(settings.target))[0]
+    def _finish(self, context, request, design_text, progress):
+        arguments = request["solve"]
+        name = os.path.splitext(os.path.basename(arguments["source"]))[0] + " to " + \
+            os.path.splitext(os.path.basename(arguments["target"]))[0]
         folder = pipeline.work_folder(name)
-        design = pipeline.paint(native.module, design_text, folder, settings.dpi)
-        root = pipeline.build(context.scene, native.module, design, folder, settings.thickness,
+        design = pipeline.paint(native.module, design_text, folder, request["dpi"])
+        root = pipeline.build(context.scene, native.module, design, folder, request["thickness"],
                               name="Pop-up " + name)
+        root.popup.made_with = json.dumps({k: v for k, v in arguments.items() if k not in ("source", "target")})
+        cube = viewport.hide_startup_cube(context.scene)
         _select(context, root)
+        viewport.frame_box(viewport.view_3d_spaces(_open_screens(context)), *render.motion_bounds(root, native.module))
         energy = design.get("energy", {})
         cancelled = " (cancelled: the best so far)" if design.get("solve", {}).get("cancelled") else ""
-        self.report({"INFO"}, "generated %s: %d patches, energy %.4f, %s, %.1f s%s" % (
+        announce(self, context, "INFO", "generated %s: %d patches, energy %.4f, %s, %.1f s%s%s" % (
             root.name, len(design["patches"]), energy.get("E", float("nan")),
-            "collision-free" if energy.get("collision_free") else "COLLIDES", progress.elapsed(), cancelled))
+            "collision-free" if energy.get("collision_free") else "COLLIDES", progress.elapsed(), cancelled,
+            "; hid the startup cube" if cube is not None else ""))
         return {"FINISHED"}
+
+
+def _open_screens(context):
+    """The screens shown in the windows (every screen where there is no window)."""
+    windows = context.window_manager.windows if context.window_manager else ()
+    return [w.screen for w in windows] or list(bpy.data.screens)
+
+
+def _redraw_3d_views(context):
+    for area in context.screen.areas if context.screen else ():
+        if area.type == "VIEW_3D":
+            area.tag_redraw()
 
 
 def _select(context, root):
@@ -187,50 +236,55 @@ class POPUP_OT_cancel_generate(bpy.types.Operator):
 
 
 class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
-    """Rebuild the pop-up from this one of the solver's ranked designs"""
+    """Rebuild the pop-up from this one of the solver's ranked designs, keeping Pull's keys"""
     bl_idname = "popup.pick_alternative"
-    bl_label = "Pick Alternative"
+    bl_label = "Pick Ranked Design"
     bl_options = {"REGISTER", "UNDO"}
 
-    index: IntProperty(name="Alternative", min=0)
+    number: IntProperty(name="Design", min=1, default=1, description="Which ranked design, 1 the best")
 
     @reported
     def execute(self, context):
         root = require_root(context)
         alternatives = json.loads(root.popup.alternatives or "[]")
-        if not 0 <= self.index < len(alternatives):
+        if not 1 <= self.number <= len(alternatives):
             raise ValueError("this pop-up has %d ranked designs; there is no number %d"
-                             % (len(alternatives), self.index + 1))
+                             % (len(alternatives), self.number))
         current = popup_scene.design_of(root)
-        design = pipeline.alternative_design(current, alternatives[self.index], native.module)
+        design = pipeline.alternative_design(current, alternatives[self.number - 1], native.module)
         folder = pipeline.work_folder(root.name)
         painted = all(os.path.isfile(pipeline.picture_path(current.get("patterns", {}).get(k, {}).get("path", "")))
                       for k in ("source", "target"))
         if painted:
             design = pipeline.paint(native.module, json.dumps(design), folder, context.scene.popup.dpi)
-        root_name, thickness = root.name, context.scene.popup.thickness
+        root_name, thickness, made_with = root.name, context.scene.popup.thickness, root.popup.made_with
         new_root = pipeline.build(context.scene, native.module, design, folder, thickness, name=root_name,
                                   replace=root)
         new_root.popup.alternatives = json.dumps(alternatives)  # the solve's ranking, not the rebuilt one's
-        new_root.popup.alternative = self.index
+        new_root.popup.alternative = self.number - 1
+        new_root.popup.made_with = made_with
         _select(context, new_root)
         if not painted:
-            self.report({"WARNING"}, "the pictures are gone: alternative %d has plain colours" % (self.index + 1))
+            announce(self, context, "WARNING", "the pictures are gone: ranked design %d of %s has plain colours"
+                     % (self.number, new_root.name))
         else:
-            self.report({"INFO"}, "rebuilt %s from alternative %d" % (new_root.name, self.index + 1))
+            announce(self, context, "INFO", "rebuilt %s from ranked design %d" % (new_root.name, self.number))
         return {"FINISHED"}
 
 
 class POPUP_OT_bake(_OnPopup, bpy.types.Operator):
-    """Bake every patch's motion from the Pull F-curve (after retiming or reshaping Pull)"""
+    """Bake every patch's motion from the Pull F-curve (after retiming or reshaping Pull, or a new frame range)"""
     bl_idname = "popup.bake"
     bl_label = "Re-bake"
     bl_options = {"REGISTER", "UNDO"}
 
     @reported
     def execute(self, context):
-        by_frame = bake.bake(require_root(context), context.scene, native.module)
-        self.report({"INFO"}, "baked frames %d to %d" % (by_frame[0][0], by_frame[-1][0]))
+        root = require_root(context)
+        by_frame, notes = bake.bake(root, context.scene, native.module)
+        text = "baked %s over frames %d to %d" % (root.name, by_frame[0][0], by_frame[-1][0])
+        announce(self, context, "WARNING" if bake.range_warnings(by_frame) else "INFO",
+                 "; ".join([text] + notes))
         return {"FINISHED"}
 
 
@@ -242,41 +296,130 @@ class POPUP_OT_resimulate(_OnPopup, bpy.types.Operator):
 
     @reported
     def execute(self, context):
-        collisions, _ = bake.resimulate(require_root(context), context.scene, native.module)
+        root = require_root(context)
+        collisions, notes, _ = bake.resimulate(root, context.scene, native.module)
         if collisions:
-            self.report({"WARNING"}, "re-baked, but the edit collides: " + "; ".join(collisions))
+            announce(self, context, "WARNING", "re-baked %s, but the edit collides: %s"
+                     % (root.name, "; ".join(collisions + notes)))
         else:
-            self.report({"INFO"}, "re-simulated and re-baked: no collision, every hinge holds")
+            announce(self, context, "WARNING" if notes else "INFO", "; ".join(
+                ["re-simulated and re-baked %s: no collision, every hinge holds" % root.name] + notes))
         return {"FINISHED"}
 
 
 class POPUP_OT_check(_OnPopup, bpy.types.Operator):
-    """Check the mechanism: degrees of freedom, hinges and rigidity, collisions"""
+    """Check the mechanism: degrees of freedom, hinges and rigidity, collisions, patches moved off their hinges"""
     bl_idname = "popup.check"
     bl_label = "Check Mechanism"
 
     @reported
     def execute(self, context):
-        problems = bake.check(require_root(context), context.scene, native.module)
+        root = require_root(context)
+        problems = bake.check(root, context.scene, native.module)
         if problems:
-            self.report({"WARNING"}, "check: " + "; ".join(problems))
+            announce(self, context, "WARNING", "check of %s: %s" % (root.name, "; ".join(problems)))
         else:
-            self.report({"INFO"}, "check: one degree of freedom, hinges hold, collision-free")
+            announce(self, context, "INFO", "check of %s: one degree of freedom, hinges hold, collision-free"
+                     % root.name)
         return {"FINISHED"}
 
 
+_rendering = None  # the render.PreviewJob in progress, if any
+
+
 class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
-    """Render the transformation to an MP4 (camera and lights framed on the pop-up)"""
+    """Render the transformation to an MP4 in a background Blender, on a copy of this file (Esc cancels)"""
     bl_idname = "popup.render_preview"
     bl_label = "Render Preview"
 
+    @classmethod
+    def poll(cls, context):
+        return _rendering is None and super().poll(context)
+
+    def _start_job(self, context):
+        settings, scene = context.scene.popup, context.scene
+        path = output_path(settings.preview_path, "preview")
+        render.check_output(path)
+        root = require_root(context)
+        job_settings = render.job_settings(root, native.module, path, settings.quality, settings.engine,
+                                           (settings.resolution_x, settings.resolution_y), settings.samples)
+        frames = len(range(scene.frame_start, scene.frame_end + 1, job_settings["frame_step"]))
+        return render.PreviewJob(job_settings, frames)
+
     @reported
     def execute(self, context):
-        settings = context.scene.popup
-        path = bpy.path.abspath(settings.preview_path)
-        render.render_preview(context.scene, require_root(context), native.module, path, settings.engine,
-                              (settings.resolution_x, settings.resolution_y), settings.samples)
-        self.report({"INFO"}, "wrote the preview %s" % path)
+        """The synchronous path (headless, or a script): waits for the render."""
+        job = self._start_job(context)
+        job.wait()
+        return self._finish(context, job)
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        return self._start(context)
+
+    @reported
+    def _start(self, context):
+        global _rendering
+        _rendering = self._start_job(context)
+        wm = context.window_manager
+        wm.popup_progress.rendering, wm.popup_progress.render_fraction = True, 0.0
+        wm.popup_progress.render_status = "starting Blender in the background"
+        self._timer = wm.event_timer_add(0.5, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        job = _rendering
+        if (event.type == "ESC" and event.value == "PRESS") or job.cancel_asked:
+            job.cancel()
+            self._stop(context)
+            announce(self, context, "WARNING", "preview render cancelled (nothing written to %s)" % job.path)
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        shown = context.window_manager.popup_progress
+        shown.render_fraction = 100.0 * job.fraction
+        if job.done:
+            shown.render_status = "frame %d of %d" % (job.done, job.total)
+        _redraw_3d_views(context)
+        if not job.finished():
+            return {"RUNNING_MODAL"}
+        self._stop(context)
+        return self._finish_reported(context, job)
+
+    def cancel(self, context):
+        if _rendering is not None:
+            _rendering.cancel()
+        self._stop(context)
+
+    def _stop(self, context):
+        global _rendering
+        _rendering = None
+        context.window_manager.event_timer_remove(self._timer)
+        context.window_manager.popup_progress.rendering = False
+
+    @reported
+    def _finish_reported(self, context, job):
+        return self._finish(context, job)
+
+    def _finish(self, context, job):
+        path = job.result()
+        announce(self, context, "INFO", "wrote the preview %s (%d frames)" % (path, job.total))
+        return {"FINISHED"}
+
+
+class POPUP_OT_cancel_render(bpy.types.Operator):
+    """Stop the preview render (nothing is written)"""
+    bl_idname = "popup.cancel_render"
+    bl_label = "Cancel Render"
+
+    @classmethod
+    def poll(cls, context):
+        return _rendering is not None
+
+    def execute(self, context):
+        _rendering.cancel_asked = True
         return {"FINISHED"}
 
 
@@ -287,14 +430,15 @@ class POPUP_OT_export_blueprint(_OnPopup, bpy.types.Operator):
 
     @reported
     def execute(self, context):
-        pdf = bpy.path.abspath(context.scene.popup.blueprint_path)
+        pdf = output_path(context.scene.popup.blueprint_path, "blueprint")
         svg = os.path.splitext(pdf)[0] + ".svg"
         summary = pipeline.export_blueprint(native.module, require_root(context), pdf, svg,
                                             context.scene.popup.paper)
-        self.report({"INFO"}, "wrote the blueprint %s and %s (%s pages, %s pieces)" % (
+        announce(self, context, "INFO", "wrote the blueprint %s and %s (%s pages, %s pieces)" % (
             pdf, svg, summary.get("pages"), summary.get("pieces")))
         return {"FINISHED"}
 
 
 classes = (POPUP_OT_generate, POPUP_OT_cancel_generate, POPUP_OT_pick_alternative, POPUP_OT_bake,
-           POPUP_OT_resimulate, POPUP_OT_check, POPUP_OT_render_preview, POPUP_OT_export_blueprint)
+           POPUP_OT_resimulate, POPUP_OT_check, POPUP_OT_render_preview, POPUP_OT_cancel_render,
+           POPUP_OT_export_blueprint)

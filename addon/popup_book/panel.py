@@ -1,113 +1,205 @@
-"""The 3D View sidebar's "Pop-up" tab."""
+"""The 3D View sidebar's "Pop-up" tab: Generate Pop-up (its options locked
+while solving), the pop-up itself (Pull and its tools), its ranked designs,
+and the preview and blueprint, each a panel of its own."""
 import json
 
 import bpy
 
-from . import native, operators
+from . import bake, native, operators, scene as popup_scene
 
 
-class POPUP_PT_generate(bpy.types.Panel):
-    bl_label = "Generate Pop-up"
-    bl_idname = "POPUP_PT_generate"
+class _Sidebar:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "Pop-up"
 
+
+def _split(layout):
+    """Labels on the left, as Blender's own panels have them."""
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    return layout
+
+
+class POPUP_PT_generate(_Sidebar, bpy.types.Panel):
+    bl_label = "Generate Pop-up"
+    bl_idname = "POPUP_PT_generate"
+
     def draw(self, context):
         layout = self.layout
-        settings = context.scene.popup
         if native.module is None:
             box = layout.box()
             box.alert = True
             box.label(text="Solver unavailable:", icon="ERROR")
             for line in _wrap(native.problem, 40):
                 box.label(text=line)
-            box.label(text="Build it with:")
-            box.label(text="make build")
+            box.label(text="Build it with: make build")
             box.label(text="(in the popup-book folder)")
-        col = layout.column()
+            return
+        settings = context.scene.popup
+        progress = context.window_manager.popup_progress
+        col = _split(layout.column())
+        col.enabled = not progress.running  # a solve uses the settings it started with
         col.prop(settings, "source")
         col.prop(settings, "target")
-        row = col.row(align=True)
-        row.prop(settings, "page_width", text="W mm")
-        row.prop(settings, "page_height", text="H mm")
+        col.separator()
+        col.prop(settings, "page_preset")
+        sub = col.column(align=True)
+        sub.prop(settings, "page_width", text="Width (mm)")
+        sub.prop(settings, "page_height", text="Height (mm)")
+        col.separator()
         col.prop(settings, "max_mechanisms")
-        col.prop(settings, "max_extended")
+        col.prop(settings, "max_extended", text="Max Extended")
         col.prop(settings, "ground_collision")
         col.prop(settings, "preset")
-        row = col.row(align=True)
-        row.prop(settings, "seed")
-        row.prop(settings, "threads")
-        col.prop(settings, "time_limit")
-        col.prop(settings, "thickness")
-        col.prop(settings, "dpi")
-        progress = context.window_manager.popup_progress
         if progress.running:
             box = layout.box()
             box.prop(progress, "fraction", slider=True, text="Solving")
             best = "none yet" if progress.best_energy < 0 else "%.4f" % progress.best_energy
-            box.label(text="Best energy: %s" % best)
+            box.label(text="Best so far (search estimate): %s" % best)
             box.label(text="Elapsed: %.1f s" % progress.elapsed)
             box.operator("popup.cancel_generate", icon="CANCEL")
         else:
             layout.operator("popup.generate", icon="MOD_ARRAY")
 
 
-class POPUP_PT_popup(bpy.types.Panel):
+class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
+    bl_label = "More Options"
+    bl_idname = "POPUP_PT_generate_more"
+    bl_parent_id = "POPUP_PT_generate"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        return native.module is not None
+
+    def draw(self, context):
+        settings = context.scene.popup
+        col = _split(self.layout.column())
+        col.enabled = not context.window_manager.popup_progress.running
+        for name in ("seed", "threads", "time_limit", "refine", "dpi", "thickness"):
+            col.prop(settings, name)
+
+
+def _energy_text(energy):
+    return "?" if not energy or energy.get("E") is None else "%.4f" % energy["E"]
+
+
+def _fidelity_text(fidelity):
+    """IoU of both states, or '' for designs made before fidelity existed."""
+    iou = (fidelity or {}).get("iou")
+    return "" if not iou else "IoU %.2f / %.2f" % tuple(iou)
+
+
+class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
     bl_label = "Pop-up"
     bl_idname = "POPUP_PT_popup"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Pop-up"
-    bl_parent_id = "POPUP_PT_generate"
 
     def draw(self, context):
         layout = self.layout
         root = operators.active_root(context)
         if root is None:
             layout.label(text="Select a pop-up (or generate one)")
+            _last_result(layout, context)
             return
+        design = popup_scene.design_of(root)
         layout.label(text=root.name, icon="EMPTY_ARROWS")
-        layout.prop(root.popup, "pull", slider=True)
-        alternatives = json.loads(root.popup.alternatives or "[]")
-        if alternatives:
-            layout.label(text="Ranked designs:")
-            col = layout.column(align=True)
-            for k, alternative in enumerate(alternatives):
-                energy = (alternative.get("energy") or {}).get("E")
-                text = "%d.  energy %s" % (k + 1, "?" if energy is None else "%.4f" % energy)
-                op = col.operator("popup.pick_alternative", text=text, depress=k == root.popup.alternative)
-                op.index = k
+        if bake.PULL in root:
+            layout.prop(root, bake.PULL_PATH, text="Pull", slider=True)
+        col = layout.column(align=True)
+        energy = design.get("energy") or {}
+        col.label(text="Energy: %s, %d patches, %s" % (
+            _energy_text(energy), len(design["patches"]),
+            "collision-free" if energy.get("collision_free") else "collides"))
+        fidelity = _fidelity_text(design.get("fidelity"))
+        if fidelity:
+            col.label(text="Fidelity: " + fidelity)
+        made_with = json.loads(root.popup.made_with or "{}")
+        if made_with:
+            col.label(text="Made with: %s, %d mechanisms, %d extended, seed %d" % (
+                made_with["preset"], made_with["max_mechanisms"], made_with["max_extended"], made_with["seed"]))
+        active = context.active_object
+        if active is not None and "popup_patch_id" in active and active != root:
+            hint = layout.column(align=True)
+            if active["popup_glued"]:
+                hint.label(text="Glued flat onto its parent:", icon="INFO")
+                hint.label(text="edit its outline in Edit Mode")
+            else:
+                hint.label(text="Turned by Pull about its hinge:", icon="INFO")
+                hint.label(text="move Pull; edit outlines in Edit Mode")
         col = layout.column(align=True)
         col.operator("popup.bake", icon="KEYINGSET")
         col.operator("popup.resimulate", icon="FILE_REFRESH")
         col.operator("popup.check", icon="CHECKMARK")
+        _last_result(layout, context)
 
 
-class POPUP_PT_output(bpy.types.Panel):
+def _last_result(layout, context):
+    text = context.window_manager.popup_progress.last_result
+    if text:
+        box = layout.box()
+        for i, line in enumerate(_wrap(text, 44)):
+            box.label(text=line, icon="INFO" if i == 0 else "BLANK1")
+
+
+class POPUP_PT_ranked(_Sidebar, bpy.types.Panel):
+    bl_label = "Ranked Designs"
+    bl_idname = "POPUP_PT_ranked"
+
+    @classmethod
+    def poll(cls, context):
+        root = operators.active_root(context)
+        return root is not None and bool(json.loads(root.popup.alternatives or "[]"))
+
+    def draw(self, context):
+        root = operators.active_root(context)
+        col = self.layout.column(align=True)
+        for k, alternative in enumerate(json.loads(root.popup.alternatives)):
+            energy = alternative.get("energy") or {}
+            parts = ["%d." % (k + 1), "E %s" % _energy_text(energy)]
+            if alternative.get("patches") is not None:
+                parts.append("%d patches" % alternative["patches"])
+            parts.append("free" if energy.get("collision_free") else "collides")
+            fidelity = _fidelity_text(alternative.get("fidelity"))
+            if fidelity:
+                parts.append(fidelity)
+            op = col.operator("popup.pick_alternative", text="  ".join(parts), depress=k == root.popup.alternative)
+            op.number = k + 1
+
+
+class POPUP_PT_output(_Sidebar, bpy.types.Panel):
     bl_label = "Preview and Blueprint"
     bl_idname = "POPUP_PT_output"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Pop-up"
-    bl_parent_id = "POPUP_PT_generate"
-    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        return native.module is not None
 
     def draw(self, context):
         layout = self.layout
         settings = context.scene.popup
-        col = layout.column()
-        col.prop(settings, "engine")
-        row = col.row(align=True)
-        row.prop(settings, "resolution_x", text="X px")
-        row.prop(settings, "resolution_y", text="Y px")
-        col.prop(settings, "samples")
+        progress = context.window_manager.popup_progress
+        col = _split(layout.column())
+        col.prop(settings, "quality")
+        full = col.column()
+        full.active = settings.quality == "FULL"
+        full.prop(settings, "engine")
+        sub = full.column(align=True)
+        sub.prop(settings, "resolution_x")
+        sub.prop(settings, "resolution_y")
+        full.prop(settings, "samples")
         col.prop(settings, "preview_path")
-        col.operator("popup.render_preview", icon="RENDER_ANIMATION")
-        col.separator()
+        if progress.rendering:
+            box = layout.box()
+            box.prop(progress, "render_fraction", slider=True, text="Rendering")
+            box.label(text=progress.render_status)
+            box.operator("popup.cancel_render", icon="CANCEL")
+        else:
+            layout.operator("popup.render_preview", icon="RENDER_ANIMATION")
+        col = _split(layout.column())
         col.prop(settings, "blueprint_path")
         col.prop(settings, "paper")
-        col.operator("popup.export_blueprint", icon="FILE_BLANK")
+        layout.operator("popup.export_blueprint", icon="FILE_BLANK")
 
 
 def _wrap(text, width):
@@ -121,4 +213,4 @@ def _wrap(text, width):
     return lines + ([line] if line else [])
 
 
-classes = (POPUP_PT_generate, POPUP_PT_popup, POPUP_PT_output)
+classes = (POPUP_PT_generate, POPUP_PT_generate_more, POPUP_PT_popup, POPUP_PT_ranked, POPUP_PT_output)

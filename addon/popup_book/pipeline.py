@@ -2,6 +2,7 @@
 headless script (no UI here)."""
 import json
 import os
+import shutil
 import time
 
 import bpy
@@ -20,7 +21,7 @@ def solve_arguments(settings, device="auto"):
             raise OSError("the %s picture '%s' does not exist" % (label, path))
     return dict(source=source, target=target, preset=settings.preset, seed=settings.seed,
                 max_mechanisms=settings.max_mechanisms, max_extended=settings.max_extended,
-                ground_collision=settings.ground_collision, page_width=settings.page_width,
+                ground_collision=settings.ground_collision, refine=settings.refine, page_width=settings.page_width,
                 page_height=settings.page_height, threads=settings.threads, time_limit=settings.time_limit,
                 device=device)
 
@@ -49,7 +50,8 @@ class Progress:
 
 
 def solve(native, arguments, progress):
-    return native.solve(**arguments, alternatives=4, progress=progress)
+    """The solve, with the option table's defaults for what the arguments leave out."""
+    return native.solve(**arguments, progress=progress)
 
 
 def picture_path(path):
@@ -79,48 +81,64 @@ def paint(native, design_text, folder, dpi):
 
 
 def work_folder(name):
-    """Where a pop-up's design and textures are written before being packed."""
-    base = bpy.path.abspath("//") if bpy.data.filepath else bpy.app.tempdir
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    folder = os.path.join(base, "popup_%s_%s" % (bpy.path.clean_name(name), stamp))
-    n = 1
-    while os.path.exists(folder):
-        folder = os.path.join(base, "popup_%s_%s_%d" % (bpy.path.clean_name(name), stamp, n))
-        n += 1
+    """Where a pop-up's design and textures are written before they are
+    packed into the .blend: one folder per pop-up, in Blender's temporary
+    folder (nothing is left beside the .blend; the file carries it all)."""
+    folder = os.path.join(bpy.app.tempdir, "popup_%s" % bpy.path.clean_name(name))
+    shutil.rmtree(folder, ignore_errors=True)
     return folder
 
 
 def build(context_scene, native, design, folder, thickness_mm=0.0, name="Pop-up", replace=None):
     """Builds and bakes a pop-up; older pop-ups are hidden (undo brings them
-    back), or `replace`d in place keeping its collection."""
-    collection = None
+    back), or `replace`d in place keeping its collection and the animator's
+    Pull curve."""
+    collection, action, frame_range = None, None, None
     if replace is not None:
         collection = replace.users_collection[0]
+        action = replace.animation_data.action if replace.animation_data else None
+        frame_range = list(replace.get(bake.FRAME_RANGE, [])) or None
+        if action is not None:
+            action.use_fake_user = True  # kept while its pop-up is rebuilt
         popup_scene.remove_popup(replace, keep_collection=True)
     else:
         for old in popup_scene.scene_roots(context_scene):
             popup_scene.hide_popup(old)
     root = popup_scene.build_popup(context_scene, design, folder, name=name,
                                    thickness_mm=thickness_mm, collection=collection)
-    root.popup.alternatives = json.dumps(alternatives_of(design))
+    bake.add_pull(root)
+    if action is not None:
+        root.animation_data_create().action = action
+        action.use_fake_user = False
+        if frame_range is not None:
+            root[bake.FRAME_RANGE] = frame_range
+    root.popup.alternatives = json.dumps(alternatives_of(design, native))
     bake.bake(root, context_scene, native)
     return root
 
 
-def alternatives_of(design):
-    """The ranked designs of a solve, best first: [{energy, configuration, linkage_tree}]."""
-    best = {"energy": design.get("energy"), "configuration": design.get("solve", {}).get("configuration", ""),
-            "linkage_tree": design["linkage_tree"]}
-    return [best] + list(design.get("alternatives", []))
+def alternatives_of(design, native):
+    """The ranked designs of a solve, best first: [{energy, fidelity (when
+    the solver gives it), configuration, linkage_tree, patches}]."""
+    best = {"energy": design.get("energy"), "fidelity": design.get("fidelity"),
+            "configuration": design.get("solve", {}).get("configuration", ""),
+            "linkage_tree": design["linkage_tree"], "patches": len(design["patches"])}
+    ranked = [best]
+    for alternative in design.get("alternatives", []):
+        entry = dict(alternative)
+        entry["patches"] = len(alternative_design(design, alternative, native)["patches"])
+        ranked.append(entry)
+    return ranked
 
 
 def alternative_design(design, alternative, native):
     """The design with another of its solve's linkage trees, re-simulated."""
     chosen = {k: v for k, v in design.items()
-              if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy")}
+              if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy", "fidelity")}
     chosen["linkage_tree"] = alternative["linkage_tree"]
-    if alternative.get("energy") is not None:
-        chosen["energy"] = alternative["energy"]
+    for key in ("energy", "fidelity"):
+        if alternative.get(key) is not None:
+            chosen[key] = alternative[key]
     return json.loads(native.simulate(json.dumps(chosen)))
 
 

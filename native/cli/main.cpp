@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <iostream>
 #include <map>
+#include <iomanip>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "popup/design_painting.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
+#include "popup/option_table.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
@@ -52,7 +55,8 @@ constexpr const char* kCheckUsage =
     "so that no vertex moves over MM millimetres (default 0.1) between them.\n"
     "Exits 1 when anything fails.\n";
 
-constexpr const char* kSolveUsage =
+// The options part is written from the option table (option_table.h).
+constexpr const char* kSolveUsageHead =
     "usage: popup-book solve SOURCE TARGET -o DESIGN.json [options]\n"
     "\n"
     "Designs a transforming pop-up that shows the SOURCE picture flat and the\n"
@@ -60,24 +64,9 @@ constexpr const char* kSolveUsage =
     "uniform background). Writes the best design with its motion and energy,\n"
     "and the ranked alternatives beside it.\n"
     "\n"
-    "options:\n"
-    "  --preset fast|paper     fast (default) or the paper's published search\n"
-    "  --seed N                random seed (default 1): same seed, same design\n"
-    "  --max-mechanisms N      basic mechanisms, 1..5 (default 5)\n"
-    "  --max-extended N        extended patches, 0..12 (default 12)\n"
-    "  --no-ground-collision   parts may swing below the ground (a free-standing\n"
-    "                          piece); by default the page is an obstacle, as it\n"
-    "                          is for a pop-up glued into a book\n"
-    "  --page-size WxH         page in mm (default 210x210)\n"
-    "  --threads N             worker threads (default: every core)\n"
-    "  --device auto|cpu|cuda  where the search is evaluated: cuda on the GPU\n"
-    "                          (a build with CUDA), cpu on every core; auto, the\n"
-    "                          default: the GPU for --preset paper where one can\n"
-    "                          be used, the CPU otherwise\n"
-    "  --time-limit S          stop after S seconds, keeping the best so far\n"
-    "  --alternatives K        designs to keep, 1..20 (default 3)\n"
-    "  --no-refine             keep the patches whole (by default the paper\n"
-    "                          outside both pictures is cut away)\n"
+    "options:\n";
+
+constexpr const char* kSolveUsageTail =
     "\n"
     "Exits 1 when no collision-free design is found (the best attempt is still\n"
     "written, marked as colliding).\n";
@@ -229,46 +218,122 @@ int check_command(int argc, char** argv) {
   return ok ? 0 : 1;
 }
 
-// WxH in millimetres.
-void page_size(const std::string& text, double& width, double& height) {
-  const size_t x = text.find_first_of("xX");
-  if (x == std::string::npos) throw UsageError{"--page-size takes WxH in mm (e.g. 210x297), not '" + text + "'"};
-  width = positive_number("--page-size", text.substr(0, x));
-  height = positive_number("--page-size", text.substr(x + 1));
+std::string shown(double v) {
+  std::ostringstream out;
+  out << std::setprecision(12) << v;
+  return out.str();
+}
+
+std::string range_text(const popup::OptionSpec& s) {
+  return shown(s.min) + " to " + shown(s.max) + (s.unit.empty() ? "" : " " + s.unit);
+}
+
+std::string choices_text(const popup::OptionSpec& s, const char* last_joint) {
+  std::string text;
+  for (size_t i = 0; i < s.choices.size(); ++i)
+    text += (i == 0 ? "" : i + 1 == s.choices.size() ? last_joint : ", ") + s.choices[i];
+  return text;
+}
+
+// A value for a table option's flag, checked against the table's range.
+double table_number(const popup::OptionSpec& s, const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = s.type == popup::OptionType::Int ? static_cast<double>(std::strtoll(text.c_str(), &end, 10))
+                                                    : std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !(v >= s.min && v <= s.max))
+    throw UsageError{flag + " takes " + (s.type == popup::OptionType::Int ? "a whole number" : "a number") + " from " +
+                     range_text(s) + ", not '" + text + "'"};
+  return v;
+}
+
+std::string table_choice(const popup::OptionSpec& s, const std::string& text) {
+  for (const std::string& c : s.choices)
+    if (c == text) return c;
+  throw UsageError{s.flag + " takes " + choices_text(s, " or ") + ", not '" + text + "'"};
+}
+
+std::string negated(const std::string& flag) { return "--no-" + flag.substr(2); }
+
+std::string solve_usage() {
+  std::string text = kSolveUsageHead;
+  for (const popup::OptionSpec& s : popup::option_table()) {
+    if (s.command != "solve" || s.name == "page_height") continue;
+    std::string line, detail;
+    if (s.name == "page_width") {
+      text += "  " + s.flag + " WxH\n      The page the pop-up is glued on: each side " + range_text(s) +
+              ", default " + shown(s.default_value) + "x" + shown(popup::option_spec("page_height").default_value) +
+              "\n";
+      continue;
+    }
+    if (s.type == popup::OptionType::Bool) {
+      line = s.default_value != 0 ? negated(s.flag) : s.flag;
+      detail = std::string("turns it ") + (s.default_value != 0 ? "off (on by default)" : "on (off by default)");
+    } else if (s.type == popup::OptionType::Choice) {
+      line = s.flag + " ";
+      for (size_t i = 0; i < s.choices.size(); ++i) line += (i ? "|" : "") + s.choices[i];
+      detail = "default " + s.default_choice;
+    } else {
+      line = s.flag + (s.type == popup::OptionType::Int ? " N" : " X");
+      detail = range_text(s) + ", default " + shown(s.default_value);
+    }
+    text += "  " + line + "\n      " + s.help + "; " + detail + "\n";
+  }
+  return text + kSolveUsageTail;
 }
 
 int solve_command(int argc, char** argv) {
-  const Arguments args = parse(argc, argv,
-                               {"-o", "--output", "--preset", "--seed", "--max-mechanisms", "--max-extended",
-                                "--page-size", "--threads", "--device", "--time-limit", "--alternatives"},
-                               kSolveUsage, {"--ground-collision", "--no-ground-collision", "--no-refine"});
+  std::vector<std::string> known = {"-o", "--output"}, switches;
+  for (const popup::OptionSpec& s : popup::option_table()) {
+    if (s.command != "solve" || s.name == "page_height") continue;
+    if (s.type == popup::OptionType::Bool) {
+      switches.push_back(s.flag);
+      switches.push_back(negated(s.flag));
+    } else {
+      known.push_back(s.flag);
+    }
+  }
+  const std::string usage = solve_usage();
+  const Arguments args = parse(argc, argv, known, usage.c_str(), switches);
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
   const std::string out = output_path(args, "solve needs -o DESIGN.json");
-  auto flag = [&](const char* name) { return args.flags.count(name) ? args.flags.at(name) : std::string(); };
+  auto given = [&](const std::string& flag) { return args.flags.count(flag) != 0; };
+  // Each option's value: the flag's, else the table's default.
+  auto number = [&](const char* name) {
+    const popup::OptionSpec& s = popup::option_spec(name);
+    return given(s.flag) ? table_number(s, s.flag, args.flags.at(s.flag)) : s.default_value;
+  };
+  auto choice = [&](const char* name) {
+    const popup::OptionSpec& s = popup::option_spec(name);
+    return given(s.flag) ? table_choice(s, args.flags.at(s.flag)) : s.default_choice;
+  };
+  auto toggle = [&](const char* name) {
+    const popup::OptionSpec& s = popup::option_spec(name);
+    if (given(s.flag) && given(negated(s.flag)))
+      throw UsageError{s.flag + " and " + negated(s.flag) + " contradict each other"};
+    return given(s.flag) || (s.default_value != 0 && !given(negated(s.flag)));
+  };
 
   popup::DesignOptions request;
   popup::SolveOptions& options = request.solve;
-  if (!flag("--preset").empty()) {
-    if (flag("--preset") != "fast" && flag("--preset") != "paper")
-      throw UsageError{"--preset takes fast or paper, not '" + flag("--preset") + "'"};
-    options.preset = popup::preset_from_string(flag("--preset"));
+  options.preset = popup::preset_from_string(choice("preset"));
+  options.seed = static_cast<std::uint64_t>(number("seed"));
+  options.max_mechanisms = static_cast<int>(number("max_mechanisms"));
+  options.max_extended = static_cast<int>(number("max_extended"));
+  options.threads = static_cast<int>(number("threads"));
+  options.device = popup::device_from_string(choice("device"));
+  options.alternatives = static_cast<int>(number("alternatives"));
+  options.time_limit_s = number("time_limit");
+  options.ground_collision = toggle("ground_collision");
+  request.refine = toggle("refine");
+  request.page.width_mm = popup::option_spec("page_width").default_value;
+  request.page.height_mm = popup::option_spec("page_height").default_value;
+  if (given("--page-size")) {
+    const std::string text = args.flags.at("--page-size");
+    const size_t x = text.find_first_of("xX");
+    if (x == std::string::npos) throw UsageError{"--page-size takes WxH in mm (e.g. 210x297), not '" + text + "'"};
+    request.page.width_mm = table_number(popup::option_spec("page_width"), "--page-size", text.substr(0, x));
+    request.page.height_mm = table_number(popup::option_spec("page_height"), "--page-size", text.substr(x + 1));
   }
-  if (!flag("--seed").empty()) options.seed = static_cast<std::uint64_t>(whole_number("--seed", flag("--seed"), 0, 2147483647));
-  if (!flag("--max-mechanisms").empty()) options.max_mechanisms = whole_number("--max-mechanisms", flag("--max-mechanisms"), 1, 5);
-  if (!flag("--max-extended").empty()) options.max_extended = whole_number("--max-extended", flag("--max-extended"), 0, 12);
-  if (!flag("--threads").empty()) options.threads = whole_number("--threads", flag("--threads"), 1, 256);
-  if (!flag("--device").empty()) {
-    if (flag("--device") != "auto" && flag("--device") != "cpu" && flag("--device") != "cuda")
-      throw UsageError{"--device takes auto, cpu or cuda, not '" + flag("--device") + "'"};
-    options.device = popup::device_from_string(flag("--device"));
-  }
-  if (!flag("--alternatives").empty()) options.alternatives = whole_number("--alternatives", flag("--alternatives"), 1, 20);
-  if (!flag("--time-limit").empty()) options.time_limit_s = positive_number("--time-limit", flag("--time-limit"));
-  if (args.flags.count("--ground-collision") && args.flags.count("--no-ground-collision"))
-    throw UsageError{"--ground-collision and --no-ground-collision contradict each other"};
-  options.ground_collision = args.flags.count("--no-ground-collision") == 0;
-  request.refine = args.flags.count("--no-refine") == 0;
-  if (!flag("--page-size").empty()) page_size(flag("--page-size"), request.page.width_mm, request.page.height_mm);
 
   // Progress: a line redrawn on a terminal, a line every few seconds otherwise.
   const bool terminal = isatty(STDERR_FILENO);
@@ -312,7 +377,7 @@ int paint_command(int argc, char** argv) {
   if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
   const std::string out = output_path(args, "paint needs -o OUT.json");
   popup::PaintOptions options;
-  if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 10, 1200);
+  if (args.flags.count("--dpi")) options.dpi = table_number(popup::option_spec("dpi"), "--dpi", args.flags.at("--dpi"));
 
   const popup::PaintedDesign painted = popup::paint_design_file(args.positional[0], out, options);
   std::cout << "wrote " << out << " and " << painted.faces << " face textures and the page's at " << options.dpi
@@ -326,11 +391,10 @@ int blueprint_command(int argc, char** argv) {
   const std::string out = output_path(args, "blueprint needs -o OUT.pdf");
   popup::BlueprintOptions options;
   if (args.flags.count("--paper")) {
-    const std::string paper = args.flags.at("--paper");
-    if (paper != "a4" && paper != "letter") throw UsageError{"--paper takes a4 or letter, not '" + paper + "'"};
-    options.paper = popup::paper_from_string(paper);
+    options.paper = popup::paper_from_string(table_choice(popup::option_spec("paper"), args.flags.at("--paper")));
   }
-  if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 30, 1200);
+  if (args.flags.count("--dpi"))
+    options.dpi = static_cast<int>(table_number(popup::option_spec("blueprint_dpi"), "--dpi", args.flags.at("--dpi")));
   const std::string svg = args.flags.count("--svg") ? args.flags.at("--svg") : "";
   const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
   std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "

@@ -13,6 +13,7 @@
 #include "popup/error.h"
 #include "popup/invariants.h"
 #include "popup/motion.h"
+#include "popup/option_table.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
@@ -157,7 +158,7 @@ std::vector<std::vector<std::vector<double>>> poses_at(const std::string& design
 
 int paint(const std::string& design_path, const std::string& out_path, double dpi) {
   popup::PaintOptions options;
-  if (!(dpi >= 10 && dpi <= 1200)) throw popup::Error("dpi must lie in 10..1200");
+  popup::require_in_range("dpi", dpi);
   options.dpi = dpi;
   py::gil_scoped_release release;
   return popup::paint_design_file(design_path, out_path, options).faces;
@@ -185,6 +186,37 @@ py::dict blueprint(const std::string& design_path, const std::string& pdf_path, 
   return d;
 }
 
+py::list option_table() {
+  py::list out;
+  for (const popup::OptionSpec& s : popup::option_table()) {
+    py::dict d;
+    d["name"] = s.name;
+    d["command"] = s.command;
+    d["flag"] = s.flag;
+    d["type"] = popup::to_string(s.type);
+    switch (s.type) {
+      case popup::OptionType::Int: d["default"] = static_cast<long long>(s.default_value); break;
+      case popup::OptionType::Float: d["default"] = s.default_value; break;
+      case popup::OptionType::Bool: d["default"] = s.default_value != 0; break;
+      case popup::OptionType::Choice: d["default"] = s.default_choice; break;
+    }
+    d["min"] = s.type == popup::OptionType::Int ? py::object(py::int_(static_cast<long long>(s.min))) : py::float_(s.min);
+    d["max"] = s.type == popup::OptionType::Int ? py::object(py::int_(static_cast<long long>(s.max))) : py::float_(s.max);
+    d["choices"] = s.choices;
+    d["unit"] = s.unit;
+    d["label"] = s.label;
+    d["help"] = s.help;
+    out.append(d);
+  }
+  return out;
+}
+
+// A solve keyword's default, from the option table.
+template <typename T>
+T solve_default(const char* name) {
+  return static_cast<T>(popup::option_spec(name).default_value);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_popup_native, m) {
@@ -205,15 +237,23 @@ PYBIND11_MODULE(_popup_native, m) {
         "Rebuilds the geometry from the linkage tree and samples the motion; returns design JSON text.");
   m.def("check", &check, py::arg("design_json"), py::arg("ground_collision") = py::none(),
         py::arg("max_step_mm") = 0.1, "Degrees of freedom, kinematic invariants and collisions, as JSON text.");
-  m.def("solve", &solve, py::arg("source"), py::arg("target"), py::arg("preset") = "fast", py::arg("seed") = 1,
-        py::arg("max_mechanisms") = 5, py::arg("max_extended") = 12, py::arg("ground_collision") = true,
-        py::arg("page_width") = 210.0, py::arg("page_height") = 210.0, py::arg("threads") = 0,
-        py::arg("time_limit") = 0.0, py::arg("alternatives") = 3, py::arg("refine") = true,
-        py::arg("progress") = py::none(), py::arg("device") = "auto",
+  m.def("solve", &solve, py::arg("source"), py::arg("target"),
+        py::arg("preset") = popup::option_spec("preset").default_choice,
+        py::arg("seed") = solve_default<std::uint64_t>("seed"),
+        py::arg("max_mechanisms") = solve_default<int>("max_mechanisms"),
+        py::arg("max_extended") = solve_default<int>("max_extended"),
+        py::arg("ground_collision") = solve_default<double>("ground_collision") != 0,
+        py::arg("page_width") = solve_default<double>("page_width"),
+        py::arg("page_height") = solve_default<double>("page_height"),
+        py::arg("threads") = solve_default<int>("threads"), py::arg("time_limit") = solve_default<double>("time_limit"),
+        py::arg("alternatives") = solve_default<int>("alternatives"),
+        py::arg("refine") = solve_default<double>("refine") != 0, py::arg("progress") = py::none(),
+        py::arg("device") = popup::option_spec("device").default_choice,
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
   m.def("poses_at", &poses_at, py::arg("design_json"), py::arg("ts"),
         "Poses of every patch at each state t in [0, 1]: [per t][per patch] 16 numbers row-major (mm).");
-  m.def("paint", &paint, py::arg("design_path"), py::arg("out_path"), py::arg("dpi") = 300.0,
+  m.def("paint", &paint, py::arg("design_path"), py::arg("out_path"),
+        py::arg("dpi") = popup::option_spec("dpi").default_value,
         "Paints both faces of every patch and the page; writes the PNGs beside out_path and the design\n"
         "with its textures there. Returns the number of face textures.");
   m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",
@@ -222,5 +262,8 @@ PYBIND11_MODULE(_popup_native, m) {
         "{pages, pieces, sheets, assembly_pages, paper, pdf, svg}.");
   m.def("gpu_unavailable_reason", &popup::gpu_unavailable_reason,
         "Empty when solve(device='cuda') can use a GPU; otherwise why not, for the user.");
+  m.def("option_table", &option_table,
+        "The options the front ends expose: [{name, command, flag, type (int, float, bool, choice), default, min, "
+        "max, choices, unit, label, help}], the same the command line parses.");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");
 }

@@ -11,6 +11,7 @@
 
 #include "popup/error.h"
 #include "popup/motion.h"
+#include "popup/option_table.h"
 #include "popup/worker_pool.h"
 
 namespace popup {
@@ -29,11 +30,12 @@ void SolveOptions::validate() const {
       throw Error(std::string(name) + " must be from " + std::to_string(static_cast<long long>(lo)) + " to " +
                   std::to_string(static_cast<long long>(hi)) + ", not " + std::to_string(value));
   };
-  range("max mechanisms", max_mechanisms, 1, 5);
-  range("max extended patches", max_extended, 0, 12);
-  range("threads", threads, 0, 256);
-  range("alternatives", alternatives, 1, 20);
-  if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s)) throw Error("time limit must be 0 (none) or positive seconds");
+  // The ranges the front ends offer are the ones accepted here.
+  require_in_range("max_mechanisms", max_mechanisms);
+  require_in_range("max_extended", max_extended);
+  require_in_range("threads", threads);
+  require_in_range("alternatives", alternatives);
+  require_in_range("time_limit", time_limit_s);
   range("GA runs", ga_runs, 1, 1000);
   range("GA generations", ga_generations, 1, 100000);
   range("GA population", ga_population, 2, 1000000);

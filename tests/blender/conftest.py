@@ -73,6 +73,21 @@ def set_generate_settings(scene, source, target, **options):
         setattr(settings, key, value)
 
 
+# Pull is an ID custom property of the root, which a plain Blender evaluates.
+PULL_PATH = '["popup_pull"]'
+
+
+def pull_of(root):
+    return root["popup_pull"]
+
+
+def set_pull(root, value):
+    """Pull set by hand, as the slider does: the drivers follow."""
+    root["popup_pull"] = float(value)
+    root.update_tag()
+    bpy.context.view_layer.update()
+
+
 def patch_objects(root):
     return {o["popup_patch_id"]: o for o in root.children_recursive if "popup_patch_id" in o}
 

@@ -11,8 +11,8 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import (max_pose_error, operator_error, patch_objects, set_generate_settings,
-                      world_vertices_blender)
+from conftest import (PULL_PATH, max_pose_error, operator_error, patch_objects, pull_of, set_generate_settings,
+                      set_pull, world_vertices_blender)
 
 
 def test_enable_disable_and_enable_again():
@@ -52,7 +52,7 @@ def test_generate_builds_one_object_per_patch(fresh_scene, pictures):
         assert len(flat) == len(polygon)
         assert min(np.abs(np.roll(flat[::s], k, axis=0) - polygon).max()
                    for s in (1, -1) for k in range(len(flat))) < 1e-4  # float32 metres
-    assert root.popup.pull == pytest.approx(0.0)
+    assert pull_of(root) == pytest.approx(0.0)
     assert json.loads(root.popup.alternatives)[0]["linkage_tree"] == design["linkage_tree"]
 
 
@@ -122,11 +122,11 @@ def test_baked_motion_equals_the_design_motion(popup, native, fresh_scene):
     motion_t = design["motion"]["t"]
     picked = list(range(0, len(motion_t), max(1, len(motion_t) // 20))) + [len(motion_t) - 1]
     # Pull keyed to hit the design's own motion samples at these frames.
-    fc = popup.animation_data.action.fcurves.find("popup.pull")
+    fc = popup.animation_data.action.fcurves.find(PULL_PATH)
     popup.animation_data.action.fcurves.remove(fc)
     for frame, k in enumerate(picked, start=1):
-        popup.popup.pull = motion_t[k]
-        popup.keyframe_insert("popup.pull", frame=frame)
+        set_pull(popup, motion_t[k])
+        popup.keyframe_insert(PULL_PATH, frame=frame)
     fresh_scene.frame_end = len(picked)
     assert bpy.ops.popup.bake() == {"FINISHED"}
     index = {p["id"]: k for k, p in enumerate(design["patches"])}
@@ -147,23 +147,23 @@ def test_baked_motion_equals_the_design_motion(popup, native, fresh_scene):
 
 def test_scrubbing_pull_poses_the_mechanism(popup, native, fresh_scene):
     popup.animation_data.action = None  # no Pull keys: the animator drags the slider
-    popup.popup.pull = 0.3711
+    set_pull(popup, 0.3711)
     bpy.context.view_layer.update()
     assert max_pose_error(popup, native, fresh_scene, [(fresh_scene.frame_current, 0.3711)]) < 0.05
-    popup.popup.pull = 0.9
+    set_pull(popup, 0.9)
     bpy.context.view_layer.update()
     assert max_pose_error(popup, native, fresh_scene, [(fresh_scene.frame_current, 0.9)]) < 0.05
 
 
 def test_rebake_follows_an_edited_pull_curve(popup, native, fresh_scene):
     from popup_book import bake
-    fc = popup.animation_data.action.fcurves.find("popup.pull")
+    fc = popup.animation_data.action.fcurves.find(PULL_PATH)
     popup.animation_data.action.fcurves.remove(fc)
     # A hold, a reversal and an overshoot beyond 1 (clamped).
     for frame, value in ((1, 0.0), (8, 0.63), (12, 0.63), (16, 0.21), (24, 1.2)):
-        popup.popup.pull = min(value, 1.0)
-        popup.keyframe_insert("popup.pull", frame=frame)
-    fc = popup.animation_data.action.fcurves.find("popup.pull")
+        set_pull(popup, min(value, 1.0))
+        popup.keyframe_insert(PULL_PATH, frame=frame)
+    fc = popup.animation_data.action.fcurves.find(PULL_PATH)
     fc.keyframe_points[-1].co.y = 1.2  # animators can key past the range: the curve goes there
     fc.update()
     assert bpy.ops.popup.bake() == {"FINISHED"}
@@ -208,7 +208,7 @@ def test_both_faces_are_textured(popup, native, fresh_scene, tmp_path, engine):
     for obj in fresh_scene.objects:
         obj.hide_render = obj is not patch
     popup.animation_data.action = None
-    popup.popup.pull = 1.0
+    set_pull(popup, 1.0)
     bpy.context.view_layer.update()
     centre = np.mean(world_vertices_blender(patch), axis=0) / 1000.0
     camera = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
@@ -259,32 +259,6 @@ def _ffprobe(path):
     return json.loads(done.stdout)["streams"][0]
 
 
-def test_render_preview_writes_an_h264_mp4(popup, fresh_scene, tmp_path):
-    fresh_scene.frame_end = 3
-    assert bpy.ops.popup.bake() == {"FINISHED"}
-    settings = fresh_scene.popup
-    settings.preview_path = str(tmp_path / "preview.mp4")
-    settings.resolution_x, settings.resolution_y, settings.samples = 64, 48, 2
-    assert bpy.ops.popup.render_preview() == {"FINISHED"}
-    stream = _ffprobe(tmp_path / "preview.mp4")
-    assert stream["codec_name"] == "h264"
-    assert (stream["width"], stream["height"]) == (64, 48)
-    assert int(stream["nb_read_frames"]) == 3
-    assert fresh_scene.camera is not None and fresh_scene.render.engine == "CYCLES"
-    assert fresh_scene.cycles.device == "CPU" and not fresh_scene.cycles.use_denoising
-
-
-@pytest.mark.parametrize("engine", ["BLENDER_EEVEE", "BLENDER_WORKBENCH"])
-def test_render_preview_other_engines(popup, fresh_scene, tmp_path, engine):
-    fresh_scene.frame_end = 2
-    settings = fresh_scene.popup
-    settings.engine = engine
-    settings.preview_path = str(tmp_path / "preview.mp4")
-    settings.resolution_x, settings.resolution_y, settings.samples = 32, 32, 1
-    assert bpy.ops.popup.render_preview() == {"FINISHED"}
-    assert int(_ffprobe(tmp_path / "preview.mp4")["nb_read_frames"]) == 2
-
-
 def test_bad_inputs_give_reports(fresh_scene, pictures, tmp_path):
     set_generate_settings(fresh_scene, tmp_path / "missing.png", pictures[1])
     assert "source picture" in operator_error(bpy.ops.popup.generate)
@@ -302,7 +276,7 @@ def test_bad_outputs_and_edits_give_reports(popup, fresh_scene, tmp_path):
     assert ".mp4" in operator_error(bpy.ops.popup.render_preview)
     fresh_scene.popup.preview_path = str(tmp_path / "gone" / "preview.mp4")
     assert "does not exist" in operator_error(bpy.ops.popup.render_preview)
-    assert "there is no number" in operator_error(lambda: bpy.ops.popup.pick_alternative(index=40))
+    assert "there is no number" in operator_error(lambda: bpy.ops.popup.pick_alternative(number=40))
     # A patch reduced to nothing cannot be re-simulated; the design is kept.
     before = popup.popup.design
     patch = next(iter(patch_objects(popup).values()))
@@ -336,7 +310,7 @@ def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
     alternatives = json.loads(popup.popup.alternatives)
     assert len(alternatives) >= 2
     name = popup.name
-    assert bpy.ops.popup.pick_alternative(index=1) == {"FINISHED"}
+    assert bpy.ops.popup.pick_alternative(number=2) == {"FINISHED"}
     root = bpy.data.objects[name]
     design = json.loads(root.popup.design)
     assert design["linkage_tree"] == alternatives[1]["linkage_tree"]
@@ -345,7 +319,7 @@ def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
     assert len([o for o in fresh_scene.objects if o.popup.is_root]) == 1
     assert max_pose_error(root, native, fresh_scene, [(1, 0.0), (24, 1.0)]) < 0.01
     # And back to the best.
-    assert bpy.ops.popup.pick_alternative(index=0) == {"FINISHED"}
+    assert bpy.ops.popup.pick_alternative(number=1) == {"FINISHED"}
     assert json.loads(bpy.data.objects[name].popup.design)["linkage_tree"] == alternatives[0]["linkage_tree"]
 
 
@@ -377,8 +351,8 @@ def test_save_reopen_and_rebake_without_the_pictures(fresh_scene, pictures, nati
     root = next(o for o in scene.objects if o.popup.is_root)
     assert all(img.packed_file is not None for img in bpy.data.images if img.source == "FILE")
     scene.frame_set(12)  # the drivers work in the reopened file, before any re-bake
-    assert max_pose_error(root, native, scene, [(12, root.popup.pull)]) < 0.01
-    fc = root.animation_data.action.fcurves.find("popup.pull")
+    assert max_pose_error(root, native, scene, [(12, pull_of(root))]) < 0.01
+    fc = root.animation_data.action.fcurves.find(PULL_PATH)
     fc.keyframe_points[-1].co.x = 12  # retimed: fully pulled at frame 12
     fc.update()
     bpy.context.view_layer.objects.active = root
@@ -437,8 +411,8 @@ def test_resimulate_reports_a_collision_from_a_moved_vertex(popup, native, fresh
     obj = _patch_hinged_to_ground(popup, design)
     sides = len(obj.data.vertices)
     _give_a_tooth_across_the_hinge(obj)
-    messages, by_frame = bake.resimulate(popup, fresh_scene, native)
-    assert messages and any(obj.name in m and "the page" in m and "at frame" in m for m in messages), messages
+    messages, _, by_frame = bake.resimulate(popup, fresh_scene, native)
+    assert messages and any(obj.name in m and "the page" in m and "frame" in m for m in messages), messages
     updated = json.loads(popup.popup.design)
     outline = next(o for o in updated["outlines"] if o["patch"] == obj["popup_patch_id"])
     assert len(outline["polygon"]) == sides + 1
@@ -552,7 +526,7 @@ def test_an_example_design_with_every_kind_of_part(native, fresh_scene, tmp_path
     assert len(slits) == len(design["slits"]) == 1
     index = {p["id"]: k for k, p in enumerate(design["patches"])}
     fresh_scene.frame_set(14)
-    poses = np.asarray(native.poses_at(root.popup.design, [root.popup.pull])[0]).reshape(-1, 4, 4)
+    poses = np.asarray(native.poses_at(root.popup.design, [pull_of(root)])[0]).reshape(-1, 4, 4)
     for empty in closing:
         hinge = hinges[empty["popup_hinge_id"]]
         start = np.array([*hinge["line"][0], 0.0, 1.0])

@@ -58,19 +58,19 @@ TEST(Solver, OptionsAreValidated) {
   SolveOptions o;
   EXPECT_NO_THROW(o.validate());
   o.max_mechanisms = 0;
-  expect_rejected(o, "max mechanisms must be from 1 to 5");
+  expect_rejected(o, "Max Mechanisms must be from 1 to 5");
   o = SolveOptions{};
   o.max_mechanisms = 6;
-  expect_rejected(o, "max mechanisms");
+  expect_rejected(o, "Max Mechanisms");
   o = SolveOptions{};
   o.max_extended = 13;
-  expect_rejected(o, "max extended patches must be from 0 to 12");
+  expect_rejected(o, "Max Extended Patches must be from 0 to 12");
   o = SolveOptions{};
   o.alternatives = 0;
-  expect_rejected(o, "alternatives");
+  expect_rejected(o, "Ranked Designs must be from 1 to 20");
   o = SolveOptions{};
   o.time_limit_s = -1;
-  expect_rejected(o, "time limit");
+  expect_rejected(o, "Time Limit (s) must be from 0");
   EXPECT_THROW(preset_from_string("slow"), Error);
   EXPECT_EQ(preset_from_string("paper"), Preset::Paper);
 }

@@ -142,7 +142,7 @@ BAD = {
     "no -o": (["{design}"], 2, "blueprint needs -o OUT.pdf"),
     "two designs": (["{design}", "{design}", "-o", "{out}"], 2, "blueprint takes one design file"),
     "paper a3": (["{design}", "-o", "{out}", "--paper", "a3"], 2, "--paper takes a4 or letter, not 'a3'"),
-    "dpi 10": (["{design}", "-o", "{out}", "--dpi", "10"], 2, "--dpi takes a whole number from 30 to 1200, not '10'"),
+    "dpi 10": (["{design}", "-o", "{out}", "--dpi", "10"], 2, "--dpi takes a whole number from 30 to 1200 dpi, not '10'"),
     "dpi abc": (["{design}", "-o", "{out}", "--dpi", "abc"], 2, "not 'abc'"),
     "unknown option": (["{design}", "-o", "{out}", "--scale", "2"], 2, "unknown option '--scale'"),
     "missing design": (["{missing}", "-o", "{out}"], 1, "cannot read design file"),
