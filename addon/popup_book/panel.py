@@ -38,20 +38,20 @@ class POPUP_PT_generate(_Sidebar, bpy.types.Panel):
             return
         settings = context.scene.popup
         progress = context.window_manager.popup_progress
-        col = _split(layout.column())
+        col = layout.column()
         col.enabled = not progress.running  # a solve uses the settings it started with
-        col.prop(settings, "source")
-        col.prop(settings, "target")
-        col.separator()
-        col.prop(settings, "page_preset")
+        paths = _split(col.column())
+        paths.prop(settings, "source", text="Source")
+        paths.prop(settings, "target", text="Target")
+        _split(col.column()).prop(settings, "page_preset", text="Page")
         sub = col.column(align=True)
         sub.prop(settings, "page_width", text="Width (mm)")
         sub.prop(settings, "page_height", text="Height (mm)")
-        col.separator()
-        col.prop(settings, "max_mechanisms")
-        col.prop(settings, "max_extended", text="Max Extended")
+        sub = col.column(align=True)
+        sub.prop(settings, "max_mechanisms", text="Mechanisms")
+        sub.prop(settings, "max_extended", text="Extended Patches")
         col.prop(settings, "ground_collision")
-        col.prop(settings, "preset")
+        _split(col.column()).prop(settings, "preset")
         if progress.running:
             box = layout.box()
             box.prop(progress, "fraction", slider=True, text="Solving")
@@ -75,10 +75,16 @@ class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.popup
-        col = _split(self.layout.column())
+        col = self.layout.column()
         col.enabled = not context.window_manager.popup_progress.running
-        for name in ("seed", "threads", "time_limit", "refine", "dpi", "thickness"):
-            col.prop(settings, name)
+        sub = col.column(align=True)
+        sub.prop(settings, "seed")
+        sub.prop(settings, "threads")
+        sub.prop(settings, "time_limit", text="Time Limit (s)")
+        col.prop(settings, "refine")
+        sub = col.column(align=True)
+        sub.prop(settings, "dpi", text="Texture (dpi)")
+        sub.prop(settings, "thickness", text="Thickness (mm)")
 
 
 def _energy_text(energy):
@@ -108,16 +114,16 @@ class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
             layout.prop(root, bake.PULL_PATH, text="Pull", slider=True)
         col = layout.column(align=True)
         energy = design.get("energy") or {}
-        col.label(text="Energy: %s, %d patches, %s" % (
-            _energy_text(energy), len(design["patches"]),
-            "collision-free" if energy.get("collision_free") else "collides"))
+        col.label(text="Energy %s" % _energy_text(energy))
+        col.label(text="%d patches, %s" % (len(design["patches"]),
+                                           "collision-free" if energy.get("collision_free") else "collides"))
         fidelity = _fidelity_text(design.get("fidelity"))
         if fidelity:
-            col.label(text="Fidelity: " + fidelity)
+            col.label(text=fidelity)
         made_with = json.loads(root.popup.made_with or "{}")
         if made_with:
-            col.label(text="Made with: %s, %d mechanisms, %d extended, seed %d" % (
-                made_with["preset"], made_with["max_mechanisms"], made_with["max_extended"], made_with["seed"]))
+            col.label(text="%s, %d + %d, seed %d" % (made_with["preset"].capitalize(), made_with["max_mechanisms"],
+                                                    made_with["max_extended"], made_with["seed"]))
         active = context.active_object
         if active is not None and "popup_patch_id" in active and active != root:
             hint = layout.column(align=True)
@@ -138,7 +144,7 @@ def _last_result(layout, context):
     text = context.window_manager.popup_progress.last_result
     if text:
         box = layout.box()
-        for i, line in enumerate(_wrap(text, 44)):
+        for i, line in enumerate(_wrap(text, 30)):
             box.label(text=line, icon="INFO" if i == 0 else "BLANK1")
 
 
@@ -179,16 +185,16 @@ class POPUP_PT_output(_Sidebar, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.popup
         progress = context.window_manager.popup_progress
-        col = _split(layout.column())
-        col.prop(settings, "quality")
+        col = layout.column()
+        _split(col.column()).prop(settings, "quality")
         full = col.column()
         full.active = settings.quality == "FULL"
-        full.prop(settings, "engine")
+        _split(full.column()).prop(settings, "engine")
         sub = full.column(align=True)
         sub.prop(settings, "resolution_x")
         sub.prop(settings, "resolution_y")
-        full.prop(settings, "samples")
-        col.prop(settings, "preview_path")
+        sub.prop(settings, "samples")
+        _split(col.column()).prop(settings, "preview_path", text="Video")
         if progress.rendering:
             box = layout.box()
             box.prop(progress, "render_fraction", slider=True, text="Rendering")
@@ -197,7 +203,7 @@ class POPUP_PT_output(_Sidebar, bpy.types.Panel):
         else:
             layout.operator("popup.render_preview", icon="RENDER_ANIMATION")
         col = _split(layout.column())
-        col.prop(settings, "blueprint_path")
+        col.prop(settings, "blueprint_path", text="PDF")
         col.prop(settings, "paper")
         layout.operator("popup.export_blueprint", icon="FILE_BLANK")
 
@@ -213,4 +219,4 @@ def _wrap(text, width):
     return lines + ([line] if line else [])
 
 
-classes = (POPUP_PT_generate, POPUP_PT_generate_more, POPUP_PT_popup, POPUP_PT_ranked, POPUP_PT_output)
+classes = (POPUP_PT_generate, POPUP_PT_generate_more, POPUP_PT_popup, POPUP_PT_output, POPUP_PT_ranked)
