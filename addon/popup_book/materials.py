@@ -1,6 +1,11 @@
 """Two-sided paper: front and back textures (or role colours before
-painting) mixed by the Geometry node's Backfacing output."""
+painting) mixed by the Geometry node's Backfacing output, in one node group
+every paper material shares. The materials differ only in their images and
+colours, so EEVEE compiles their shader once (Material Preview used to
+compile one per material, two materials per patch)."""
 import bpy
+
+SIDES_GROUP = "Pop-up paper sides"
 
 ROLE_COLOURS = {
     "ground": (0.85, 0.82, 0.74),
@@ -51,22 +56,41 @@ def _new_material(name):
     return material, nodes, bsdf
 
 
+def sides_group():
+    """The shared node group: Front where the face is seen from its front
+    (winding), Back where seen from behind."""
+    group = bpy.data.node_groups.get(SIDES_GROUP)
+    if group is not None:
+        return group
+    group = bpy.data.node_groups.new(SIDES_GROUP, "ShaderNodeTree")
+    group.inputs.new("NodeSocketColor", "Front")
+    group.inputs.new("NodeSocketColor", "Back")
+    group.outputs.new("NodeSocketColor", "Color")
+    nodes, links = group.nodes, group.links
+    inputs, outputs = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    geometry = nodes.new("ShaderNodeNewGeometry")
+    mix = nodes.new("ShaderNodeMixRGB")
+    links.new(geometry.outputs["Backfacing"], mix.inputs["Fac"])
+    links.new(inputs.outputs["Front"], mix.inputs["Color1"])
+    links.new(inputs.outputs["Back"], mix.inputs["Color2"])
+    links.new(mix.outputs["Color"], outputs.inputs["Color"])
+    return group
+
+
 def paper_material(name, front_image=None, back_image=None, front_colour=(1, 1, 1), back=None):
     """Front where the face is seen from its front (winding), back where seen from behind."""
     material, nodes, bsdf = _new_material(name)
     links = material.node_tree.links
     front_out = _colour_source(nodes, front_image, "front", front_colour, (-500, 300))
     back_out = _colour_source(nodes, back_image, "back", back or back_colour(front_colour), (-500, -50))
-    geometry = nodes.new("ShaderNodeNewGeometry")
-    geometry.location = (-500, 550)
-    mix = nodes.new("ShaderNodeMixRGB")
-    mix.name = "Backfacing mix"
-    mix.location = (-200, 300)
-    links.new(geometry.outputs["Backfacing"], mix.inputs["Fac"])
-    links.new(front_out, mix.inputs["Color1"])
-    links.new(back_out, mix.inputs["Color2"])
-    links.new(mix.outputs["Color"], bsdf.inputs["Base Color"])
-    # Workbench shows the active texture node; make it the front.
+    sides = nodes.new("ShaderNodeGroup")
+    sides.node_tree = sides_group()
+    sides.name = "Backfacing mix"
+    sides.location = (-200, 300)
+    links.new(front_out, sides.inputs["Front"])
+    links.new(back_out, sides.inputs["Back"])
+    links.new(sides.outputs["Color"], bsdf.inputs["Base Color"])
+    # Solid shading in Texture colour shows the active texture node: the front.
     for node in nodes:
         if node.bl_idname == "ShaderNodeTexImage" and node.image is front_image:
             nodes.active = node

@@ -236,7 +236,8 @@ def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, coll
         colour = materials.ROLE_COLOURS.get(patch["role"], (0.8, 0.8, 0.8))
         front_image, back_image = image(pid, "front"), image(pid, "back")
         mesh.materials.append(materials.paper_material(name_, front_image, back_image, colour))
-        mesh.materials.append(materials.back_material(name_ + " back", back_image, materials.back_colour(colour)))
+        if thickness_mm > 0:  # the Solidify shell under the paper shows the back
+            mesh.materials.append(materials.back_material(name_ + " back", back_image, materials.back_colour(colour)))
         obj = bpy.data.objects.new(name_, mesh)
         obj["popup_patch_id"] = pid
         obj["popup_flat_frame"] = [float(v) for v in frame.ravel()]
@@ -305,7 +306,7 @@ def _page_over_paper(material):
     mix.inputs["Color1"].default_value = (*materials.PAGE_COLOUR, 1.0)
     links.new(tex.outputs["Alpha"], mix.inputs["Fac"])
     links.new(tex.outputs["Color"], mix.inputs["Color2"])
-    links.new(mix.outputs["Color"], nodes["Backfacing mix"].inputs["Color1"])
+    links.new(mix.outputs["Color"], nodes["Backfacing mix"].inputs["Front"])
 
 
 def remove_popup(root, keep_collection=False):
