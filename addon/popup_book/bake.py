@@ -34,10 +34,6 @@ def add_pull(root, value=0.0):
                                        description="How far the tab is pulled: 0 flat source, 1 flat target")
 
 
-def get_pull(root):
-    return float(root.get(PULL, 0.0))
-
-
 def set_pull(root, value):
     """Sets Pull and has the drivers that read it evaluated again."""
     root[PULL] = float(value)
@@ -68,14 +64,18 @@ def pull_fcurve(root, create=False, frame_start=1, frame_end=250):
 
 
 def fit_pull_to_frame_range(root, scene):
-    """When the scene's frame range changed since the last bake, moves Pull's
-    keys (and handles) with it, keeping the curve's shape; returns a note
-    saying so, or None."""
+    """When the scene's frame range changed since the last bake and Pull's
+    keys still span the old one (the animator has not retimed them), moves
+    the keys (and handles) to the new range, keeping the curve's shape;
+    returns a note saying so, or None."""
     old = tuple(root[FRAME_RANGE]) if FRAME_RANGE in root else None
     new = (scene.frame_start, scene.frame_end)
     fc = pull_fcurve(root)
     root[FRAME_RANGE] = list(new)
     if fc is None or old is None or old == new or old[1] <= old[0]:
+        return None
+    keys = [k.co.x for k in fc.keyframe_points]
+    if abs(min(keys) - old[0]) > 1e-6 or abs(max(keys) - old[1]) > 1e-6:
         return None
     scale = (new[1] - new[0]) / (old[1] - old[0])
 

@@ -44,8 +44,10 @@ def announce(operator, context, level, text):
         workspace.status_text_set(text)
 
         def clear():
-            if workspace.name in bpy.data.workspaces:
+            try:
                 workspace.status_text_set(None)
+            except ReferenceError:  # another file was opened since
+                pass
         bpy.app.timers.register(clear, first_interval=STATUS_SECONDS)
 
 

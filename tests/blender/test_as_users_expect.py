@@ -364,6 +364,13 @@ def test_a_shorter_frame_range_fits_pull_and_a_short_curve_warns(popup, fresh_sc
     fc.update()
     assert bpy.ops.popup.bake() == {"FINISHED"}
     assert "reaches only 0.50 on the last frame (12)" in bpy.context.window_manager.popup_progress.last_result
+    # Keys the animator retimed themselves are theirs: a new range leaves them.
+    fc.keyframe_points[-1].co = (9.0, 1.0)
+    fc.update()
+    fresh_scene.frame_end = 30
+    assert bpy.ops.popup.bake() == {"FINISHED"}
+    assert [k.co.x for k in fc.keyframe_points] == [1.0, 9.0]
+    assert "fitted" not in bpy.context.window_manager.popup_progress.last_result
 
 
 # -- Item 9: one table of defaults -------------------------------------------------------------------------------
