@@ -343,8 +343,10 @@ class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
         path = output_path(settings.preview_path, "preview")
         render.check_output(path)
         root = require_root(context)
+        frame_count = scene.frame_end - scene.frame_start + 1
         job_settings = render.job_settings(root, native.module, path, settings.quality, settings.engine,
-                                           (settings.resolution_x, settings.resolution_y), settings.samples)
+                                           (settings.resolution_x, settings.resolution_y), settings.samples,
+                                           frame_count)
         frames = len(range(scene.frame_start, scene.frame_end + 1, job_settings["frame_step"]))
         return render.PreviewJob(job_settings, frames)
 

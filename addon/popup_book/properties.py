@@ -70,8 +70,8 @@ def _settings_class():
         "thickness": FloatProperty(name="Paper Thickness (mm)", default=0.0, min=0.0, max=2.0,
                                    description="Solidify thickness of every patch; 0: no Solidify"),
         "quality": EnumProperty(name="Quality", items=[
-            ("QUICK", "Quick", "Cycles at 4 samples and half the resolution, every other frame: a look at the "
-                               "motion in under a minute"),
+            ("QUICK", "Quick", "Cycles at 4 samples, half the size and at most 80 frames of the range: a look "
+                               "at the motion in about a minute"),
             ("FULL", "Full", "The engine, samples and resolution below, every frame")],
             description="How the preview is rendered"),
         "engine": EnumProperty(name="Engine", items=[("CYCLES", "Cycles", "Cycles on the CPU"),

@@ -158,17 +158,21 @@ def render_preview(scene, root, native, path, engine="CYCLES", resolution=(640, 
     return render_animation(scene, path, log)
 
 
-QUICK = {"engine": "CYCLES", "samples": 4, "scale": 0.5, "frame_step": 2}
+# A look at the motion in under a minute: car to robot over 250 frames is
+# 63 frames at 320x240, 39 s on 2 shared cores (every other frame: 74 s).
+QUICK = {"engine": "CYCLES", "samples": 4, "scale": 0.5, "max_frames": 80}
 PROGRESS = re.compile(r"popup: rendered frame (\d+) \((\d+)/(\d+)\)")
 
 
-def job_settings(root, native, path, quality, engine, resolution, samples):
+def job_settings(root, native, path, quality, engine, resolution, samples, frame_count):
     """What the background render needs: the output, engine, samples,
-    resolution, frame step and the camera placement."""
+    resolution, frame step and the camera placement. Quick renders Cycles
+    at 4 samples, half size, and at most 80 frames of the range (the video
+    keeps its length: fewer frames a second)."""
     if quality == "QUICK":
         engine, samples = QUICK["engine"], QUICK["samples"]
         resolution = tuple(max(16, int(v * QUICK["scale"])) for v in resolution)
-        step = QUICK["frame_step"]
+        step = math.ceil(frame_count / QUICK["max_frames"])
     else:
         step = 1
     return {"path": path, "engine": engine, "samples": samples, "resolution": list(resolution), "frame_step": step,

@@ -232,11 +232,10 @@ def _ffprobe(path):
     return json.loads(done.stdout)["streams"][0]
 
 
-@pytest.mark.parametrize("quality, engine, frames, size", [("FULL", "CYCLES", 3, (64, 48)),
-                                                            ("QUICK", "CYCLES", 2, (32, 24)),
-                                                            ("FULL", "BLENDER_EEVEE", 2, (64, 48))])
+@pytest.mark.parametrize("quality, engine, size", [("FULL", "CYCLES", (64, 48)), ("QUICK", "CYCLES", (32, 24)),
+                                                    ("FULL", "BLENDER_EEVEE", (64, 48))])
 def test_render_preview_in_the_background_leaves_the_scene_as_it_was(popup, fresh_scene, tmp_path, quality,
-                                                                     engine, frames, size):
+                                                                     engine, size):
     fresh_scene.frame_end = 3
     assert bpy.ops.popup.bake() == {"FINISHED"}
     settings = fresh_scene.popup
@@ -248,10 +247,20 @@ def test_render_preview_in_the_background_leaves_the_scene_as_it_was(popup, fres
     stream = _ffprobe(tmp_path / "preview.mp4")
     assert stream["codec_name"] == "h264"
     assert (stream["width"], stream["height"]) == size
-    assert int(stream["nb_read_frames"]) == (3 if quality == "FULL" else 2)  # quick: every other frame
+    assert int(stream["nb_read_frames"]) == 3
     assert _scene_state(fresh_scene) == before
     result = bpy.context.window_manager.popup_progress.last_result
     assert str(tmp_path / "preview.mp4") in result and "frames" in result
+
+
+def test_a_quick_preview_renders_at_most_80_frames_of_a_long_range(popup, native):
+    from popup_book import render
+    quick = render.job_settings(popup, native, "x.mp4", "QUICK", "BLENDER_EEVEE", (640, 480), 64, 250)
+    assert (quick["engine"], quick["samples"], quick["resolution"]) == ("CYCLES", 4, [320, 240])
+    assert len(range(1, 251, quick["frame_step"])) <= 80 and quick["frame_step"] == 4
+    full = render.job_settings(popup, native, "x.mp4", "FULL", "BLENDER_EEVEE", (640, 480), 64, 250)
+    assert (full["engine"], full["samples"], full["resolution"], full["frame_step"]) == \
+        ("BLENDER_EEVEE", 64, [640, 480], 1)
 
 
 def test_preview_job_can_be_cancelled(popup, native, fresh_scene, tmp_path):
@@ -259,7 +268,7 @@ def test_preview_job_can_be_cancelled(popup, native, fresh_scene, tmp_path):
     fresh_scene.frame_end = 200
     bpy.ops.popup.bake()
     path = str(tmp_path / "preview.mp4")
-    job = render.PreviewJob(render.job_settings(popup, native, path, "FULL", "CYCLES", (64, 48), 64), 200)
+    job = render.PreviewJob(render.job_settings(popup, native, path, "FULL", "CYCLES", (64, 48), 64, 200), 200)
     job.cancel()
     assert job.finished() and job.process.returncode != 0
     assert not os.path.exists(job.folder)
