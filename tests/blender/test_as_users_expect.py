@@ -476,3 +476,21 @@ def test_a_solve_keeps_the_settings_it_started_with(fresh_scene, pictures):
     made_with = json.loads(root.popup.made_with)
     assert {k: made_with[k] for k in SMALL} == SMALL
     assert json.loads(root.popup.design)["options"]["ground_collision"] is True
+
+
+def test_fidelity_is_shown_where_the_design_has_it(painted, native, fresh_scene):
+    """Designs of a solver that reports fidelity show it, per ranked design
+    too; older designs, without the key, show nothing for it."""
+    from popup_book import panel, pipeline
+    folder, design = painted
+    with_fidelity = json.loads(json.dumps(design))
+    with_fidelity["fidelity"] = {"iou": [0.91, 0.875], "redundant_share": [0.1, 0.2],
+                                 "unrepresented_share": [0.05, 0.07]}
+    for k, alternative in enumerate(with_fidelity.get("alternatives", [])):
+        alternative["fidelity"] = {"iou": [0.8 - 0.1 * k, 0.7], "redundant_share": [0, 0],
+                                   "unrepresented_share": [0, 0]}
+    root = pipeline.build(fresh_scene, native, with_fidelity, str(folder), name="With fidelity")
+    ranked = json.loads(root.popup.alternatives)
+    assert panel._fidelity_text(ranked[0]["fidelity"]) == "IoU 0.91 / 0.88"
+    assert panel._fidelity_text(ranked[1]["fidelity"]) == "IoU 0.80 / 0.70"
+    assert panel._fidelity_text(None) == ""
