@@ -18,6 +18,7 @@ import argparse
 import json
 import os
 import sys
+from importlib import import_module
 
 import bpy
 
@@ -140,7 +141,6 @@ def save_relative(blend, root):
 
 def main(argv):
     addon = the_addon()
-    from importlib import import_module
     native, pipeline, render = (import_module(addon.__name__ + "." + m) for m in ("native", "pipeline", "render"))
     nat = native.require()
     table = {o["name"]: o for o in nat.option_table()}

@@ -368,7 +368,7 @@ class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
         _rendering = self._start_job(context)
         wm = context.window_manager
         wm.popup_progress.rendering, wm.popup_progress.render_fraction = True, 0.0
-        wm.popup_progress.render_status = "starting Blender in the background"
+        wm.popup_progress.render_status = "starting a background Blender"
         self._timer = wm.event_timer_add(0.5, window=context.window)
         wm.modal_handler_add(self)
         return {"RUNNING_MODAL"}

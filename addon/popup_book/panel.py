@@ -144,7 +144,7 @@ def _last_result(layout, context):
     text = context.window_manager.popup_progress.last_result
     if text:
         box = layout.box()
-        for i, line in enumerate(_wrap(text, 30)):
+        for i, line in enumerate(_wrap(text, 26)):
             box.label(text=line, icon="INFO" if i == 0 else "BLANK1")
 
 

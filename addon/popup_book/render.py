@@ -50,7 +50,7 @@ def placement(root, native, resolution=(640, 480), lens=50.0):
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 0.01)
     sensor = 36.0  # mm, Blender's default, fitted to the wider side
     width, height = resolution
-    fov = 2 * math.atan(sensor / 2 / lens) * min(1.0, min(width, height) / max(width, height))
+    fov = 2 * math.atan(sensor / 2 / lens * min(width, height) / max(width, height))  # the narrower side's
     distance = radius / math.sin(fov / 2) * 0.75  # the sphere round the box is loose
     elevation = math.radians(55)
     direction = Vector((0.0, -math.cos(elevation), math.sin(elevation)))
