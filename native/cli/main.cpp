@@ -228,10 +228,11 @@ std::string range_text(const popup::OptionSpec& s) {
   return shown(s.min) + " to " + shown(s.max) + (s.unit.empty() ? "" : " " + s.unit);
 }
 
-std::string choices_text(const popup::OptionSpec& s, const char* last_joint) {
+// "auto, cpu or cuda"
+std::string choices_text(const popup::OptionSpec& s) {
   std::string text;
   for (size_t i = 0; i < s.choices.size(); ++i)
-    text += (i == 0 ? "" : i + 1 == s.choices.size() ? last_joint : ", ") + s.choices[i];
+    text += (i == 0 ? "" : i + 1 == s.choices.size() ? " or " : ", ") + s.choices[i];
   return text;
 }
 
@@ -249,7 +250,7 @@ double table_number(const popup::OptionSpec& s, const std::string& flag, const s
 std::string table_choice(const popup::OptionSpec& s, const std::string& text) {
   for (const std::string& c : s.choices)
     if (c == text) return c;
-  throw UsageError{s.flag + " takes " + choices_text(s, " or ") + ", not '" + text + "'"};
+  throw UsageError{s.flag + " takes " + choices_text(s) + ", not '" + text + "'"};
 }
 
 std::string negated(const std::string& flag) { return "--no-" + flag.substr(2); }

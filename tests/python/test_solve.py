@@ -154,7 +154,7 @@ def test_module_solve_reports_progress_and_cancels(native):
     assert all(0.0 <= f <= 1.0 for f, _ in seen)
     assert design["solve"]["cancelled"] is True
     assert design["energy"]["E"] > 0
-    with pytest.raises(native.PopupError, match="max mechanisms"):
+    with pytest.raises(native.PopupError, match="Max Mechanisms must be from 1 to 5, not 9"):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), max_mechanisms=9)
     with pytest.raises(native.PopupError, match="unknown preset"):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), preset="slow")
