@@ -300,8 +300,9 @@ def test_generate_leaves_nothing_beside_the_blend(fresh_scene, pictures, tmp_pat
     for _ in range(2):
         assert bpy.ops.popup.generate() == {"FINISHED"}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.blend"]
-    staged = [p for p in pathlib.Path(bpy.app.tempdir).iterdir() if p.name.startswith("popup_Pop-up")]
-    assert len(staged) == len({p.name for p in staged})  # one folder per pop-up, by its name
+    # Staged in Blender's temporary folder, one folder for the pair however often it is generated.
+    staged = [p for p in pathlib.Path(bpy.app.tempdir).iterdir() if p.name.startswith("popup_disk")]
+    assert len(staged) == 1 and (staged[0] / "design.json").is_file()
 
 
 # -- Item 6: honest edits ----------------------------------------------------------------------------------------
