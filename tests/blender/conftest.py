@@ -4,6 +4,7 @@ the tests that only need a pop-up to build."""
 import json
 import pathlib
 import shutil
+import subprocess
 
 import addon_utils
 import bpy
@@ -120,6 +121,14 @@ def max_pose_error(root, native, scene, frames_and_ts):
             error = world_vertices_blender(obj) - world_vertices_design(obj, at_t[index[pid]])
             worst = max(worst, float(np.abs(error).max()))
     return worst
+
+
+def ffprobe(path):
+    """The first stream of a video, as ffprobe counts it."""
+    done = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries",
+                           "stream=codec_name,nb_read_frames,width,height", "-of", "json", str(path)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)["streams"][0]
 
 
 def operator_error(call):

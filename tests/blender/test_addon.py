@@ -11,8 +11,8 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import (PULL_PATH, max_pose_error, operator_error, patch_objects, pull_of, set_generate_settings,
-                      set_pull, world_vertices_blender)
+from conftest import (PULL_PATH, ffprobe, max_pose_error, operator_error, patch_objects, pull_of,
+                      set_generate_settings, set_pull, world_vertices_blender)
 
 
 def test_enable_disable_and_enable_again():
@@ -252,13 +252,6 @@ def test_painted_textures_show_in_the_flat_source_state(popup, native, fresh_sce
     assert r > 1.5 * b and r > g  # the disk's orange-red
 
 
-def _ffprobe(path):
-    done = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries",
-                           "stream=codec_name,nb_read_frames,width,height", "-of", "json", str(path)],
-                          capture_output=True, text=True, check=True)
-    return json.loads(done.stdout)["streams"][0]
-
-
 def test_bad_inputs_give_reports(fresh_scene, pictures, tmp_path):
     set_generate_settings(fresh_scene, tmp_path / "missing.png", pictures[1])
     assert "source picture" in operator_error(bpy.ops.popup.generate)
@@ -488,7 +481,7 @@ def test_headless_writes_everything(pictures, tmp_path):
         assert (tmp_path / name).is_file(), name
     design = json.loads((tmp_path / "design.json").read_text())
     assert design["motion"]["t"] and design["textures"]
-    assert int(_ffprobe(tmp_path / "preview.mp4")["nb_read_frames"]) == 3
+    assert int(ffprobe(tmp_path / "preview.mp4")["nb_read_frames"]) == 3
     assert done.returncode == 0, done.stderr  # the blueprint needs the native blueprint writer
     assert (tmp_path / "blueprint.pdf").is_file() and (tmp_path / "blueprint.svg").is_file()
 

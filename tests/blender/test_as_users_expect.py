@@ -13,7 +13,7 @@ import bpy
 import numpy as np
 import pytest
 
-from conftest import (PICTURES, PULL_PATH, SMALL, operator_error, patch_objects, pull_of, set_generate_settings,
+from conftest import (PICTURES, PULL_PATH, SMALL, ffprobe, operator_error, patch_objects, set_generate_settings,
                       world_vertices_design)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -225,13 +225,6 @@ def _scene_state(scene):
             "lights": len(bpy.data.lights), "fps": scene.render.fps, "step": scene.frame_step}
 
 
-def _ffprobe(path):
-    done = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries",
-                           "stream=codec_name,nb_read_frames,width,height", "-of", "json", str(path)],
-                          capture_output=True, text=True, check=True)
-    return json.loads(done.stdout)["streams"][0]
-
-
 @pytest.mark.parametrize("quality, engine, size", [("FULL", "CYCLES", (64, 48)), ("QUICK", "CYCLES", (32, 24)),
                                                     ("FULL", "BLENDER_EEVEE", (64, 48))])
 def test_render_preview_in_the_background_leaves_the_scene_as_it_was(popup, fresh_scene, tmp_path, quality,
@@ -244,7 +237,7 @@ def test_render_preview_in_the_background_leaves_the_scene_as_it_was(popup, fres
     settings.resolution_x, settings.resolution_y, settings.samples = 64, 48, 2
     before = _scene_state(fresh_scene)
     assert bpy.ops.popup.render_preview() == {"FINISHED"}
-    stream = _ffprobe(tmp_path / "preview.mp4")
+    stream = ffprobe(tmp_path / "preview.mp4")
     assert stream["codec_name"] == "h264"
     assert (stream["width"], stream["height"]) == size
     assert int(stream["nb_read_frames"]) == 3
