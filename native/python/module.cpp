@@ -257,7 +257,8 @@ PYBIND11_MODULE(_popup_native, m) {
         "Paints both faces of every patch and the page; writes the PNGs beside out_path and the design\n"
         "with its textures there. Returns the number of face textures.");
   m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",
-        py::arg("paper") = "a4", py::arg("dpi") = 300,
+        py::arg("paper") = popup::option_spec("paper").default_choice,
+        py::arg("dpi") = static_cast<int>(popup::option_spec("blueprint_dpi").default_value),
         "Writes the printable blueprint of a design file (PDF, and SVG when svg_path is given); returns "
         "{pages, pieces, sheets, assembly_pages, paper, pdf, svg}.");
   m.def("gpu_unavailable_reason", &popup::gpu_unavailable_reason,
