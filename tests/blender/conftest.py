@@ -4,6 +4,7 @@ the tests that only need a pop-up to build."""
 import json
 import pathlib
 import shutil
+import subprocess
 
 import addon_utils
 import bpy
@@ -73,6 +74,21 @@ def set_generate_settings(scene, source, target, **options):
         setattr(settings, key, value)
 
 
+# Pull is an ID custom property of the root, which a plain Blender evaluates.
+PULL_PATH = '["popup_pull"]'
+
+
+def pull_of(root):
+    return root["popup_pull"]
+
+
+def set_pull(root, value):
+    """Pull set by hand, as the slider does: the drivers follow."""
+    root["popup_pull"] = float(value)
+    root.update_tag()
+    bpy.context.view_layer.update()
+
+
 def patch_objects(root):
     return {o["popup_patch_id"]: o for o in root.children_recursive if "popup_patch_id" in o}
 
@@ -105,6 +121,14 @@ def max_pose_error(root, native, scene, frames_and_ts):
             error = world_vertices_blender(obj) - world_vertices_design(obj, at_t[index[pid]])
             worst = max(worst, float(np.abs(error).max()))
     return worst
+
+
+def ffprobe(path):
+    """The first stream of a video, as ffprobe counts it."""
+    done = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries",
+                           "stream=codec_name,nb_read_frames,width,height", "-of", "json", str(path)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)["streams"][0]
 
 
 def operator_error(call):

@@ -98,10 +98,10 @@ def test_same_seed_same_design(solved, cli, tmp_path):
     (["--max-mechanisms", "6"], "from 1 to 5"),
     (["--max-extended", "13"], "--max-extended takes a whole number from 0 to 12"),
     (["--alternatives", "0"], "--alternatives"),
-    (["--threads", "0"], "--threads"),
-    (["--time-limit", "0"], "--time-limit takes a positive number"),
+    (["--threads", "257"], "--threads takes a whole number from 0 to 256, not '257'"),
+    (["--time-limit", "-1"], "--time-limit takes a number from 0 to 1000000 s"),
     (["--page-size", "210"], "--page-size takes WxH"),
-    (["--page-size", "axb"], "--page-size takes a positive number"),
+    (["--page-size", "axb"], "--page-size takes a number from 50 to 1000 mm"),
     (["--seed", "-1"], "--seed"),
     (["--device", "gpu"], "--device takes auto, cpu or cuda"),
     (["--frobnicate"], "unknown option"),
@@ -154,7 +154,7 @@ def test_module_solve_reports_progress_and_cancels(native):
     assert all(0.0 <= f <= 1.0 for f, _ in seen)
     assert design["solve"]["cancelled"] is True
     assert design["energy"]["E"] > 0
-    with pytest.raises(native.PopupError, match="max mechanisms"):
+    with pytest.raises(native.PopupError, match="Max Mechanisms must be from 1 to 5, not 9"):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), max_mechanisms=9)
     with pytest.raises(native.PopupError, match="unknown preset"):
         native.solve(str(PICTURES / "square.png"), str(PICTURES / "disk.png"), preset="slow")
