@@ -132,11 +132,12 @@ def alternatives_of(design, native):
 
 
 def alternative_design(design, alternative, native):
-    """The design with another of its solve's linkage trees, re-simulated."""
+    """The design with another of its solve's linkage trees (and its refined
+    outlines), re-simulated."""
     chosen = {k: v for k, v in design.items()
               if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy", "fidelity")}
     chosen["linkage_tree"] = alternative["linkage_tree"]
-    for key in ("energy", "fidelity"):
+    for key in ("energy", "fidelity", "outlines"):
         if alternative.get(key) is not None:
             chosen[key] = alternative[key]
     return json.loads(native.simulate(json.dumps(chosen)))

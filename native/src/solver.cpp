@@ -254,10 +254,10 @@ class Search {
     // NOTES.md, one H100 beside 16 cores): the paper preset's populations.
     // The fast preset's batches are too small to pay for the transfers.
     if (options.device == Device::Cuda) {
+      gpu_ = std::make_unique<GpuEvaluator>(*search_model_);  // says why when there is no GPU
       if (search.objective != Objective::Published)
         throw Error("the GPU evaluates the published energy only: use --preset paper with --device cuda, "
                     "or --device cpu (or auto) for the fast preset");
-      gpu_ = std::make_unique<GpuEvaluator>(*search_model_);
     } else if (options.device == Device::Auto && options.preset == Preset::Paper &&
                gpu_unavailable_reason().empty()) {
       try {

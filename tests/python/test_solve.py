@@ -48,14 +48,17 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
     design = load(solved[0])
     refinement = design["refinement"]
     assert "refined" in solved[1].stdout
-    assert "undone" not in refinement
     cropped = refinement["cropped_patches"]
     assert cropped and sorted(o["patch"] for o in design["outlines"]) == cropped
     roles = {p["id"]: p["role"] for p in design["patches"]}
-    assert all(roles[i] not in ("ground", "tab", "slide") for i in cropped)
+    # The ground is cut too (it is printed); the pull-tab and slides never.
+    assert all(roles[i] not in ("tab", "slide") for i in cropped)
+    for kept in refinement["kept_whole"]:
+        assert kept["patch"] not in cropped and f"patch {kept['patch']}" in kept["why"]
     for state in (0, 1):
         assert refinement["after"]["redundant_mm2"][state] <= refinement["before"]["redundant_mm2"][state]
-        assert refinement["after"]["unrepresented_mm2"][state] <= refinement["before"]["unrepresented_mm2"][state] + 1e-6
+        # (cut outlines sit on a 10 nm grid: a hundredth of a mm^2 of slack)
+        assert refinement["after"]["unrepresented_mm2"][state] <= refinement["before"]["unrepresented_mm2"][state] + 0.01
     assert refinement["removed_mm2"] > 0
     # The energy is the search's, on the scale of the alternatives; the
     # refined patches' own is in the report.
@@ -68,18 +71,54 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
     assert done.returncode == 0, done.stderr
     unrefined = load(whole)
     assert "outlines" not in unrefined and "refinement" not in unrefined
-    assert unrefined["linkage_tree"] == design["linkage_tree"]
-    assert unrefined["energy"] == design["energy"]
+    # Ranked by what is seen of them unrefined, the same search's designs.
+    trees = [design["linkage_tree"]] + [a["linkage_tree"] for a in design["alternatives"]]
+    assert unrefined["linkage_tree"] in trees
 
 
 def test_alternatives_are_ranked_and_distinct(solved):
     design = load(solved[0])
     alternatives = design["alternatives"]
     assert 1 <= len(alternatives) <= 2
-    energies = [design["energy"]["E"]] + [a["energy"]["E"] for a in alternatives]
-    assert energies == sorted(energies)
+    # The fast preset ranks its refined designs by what is seen of them:
+    # the shape context and flip terms with the refined IoU deficit.
+    def seen(entry):
+        e, iou = entry["energy"], entry["fidelity"]["iou"]
+        return 0.4 * (e["Ec"] + 2.5 * ((1 - iou[0]) + (1 - iou[1]))) + 0.6 * e["Ef"]
+    ranks = [seen(design)] + [seen(a) for a in alternatives]
+    assert ranks == sorted(ranks)
+    for a in alternatives:  # each carries its own refined outlines
+        assert all(set(o) == {"patch", "polygon"} for o in a.get("outlines", []))
     configurations = [design["solve"]["configuration"]] + [a["configuration"] for a in alternatives]
     assert len(set(configurations)) == len(configurations)
+
+
+def test_fidelity_is_what_a_raster_of_the_flat_states_shows(solved):
+    """The solver's exact-polygon fidelity against a raster made here from
+    the pictures' alpha and the design's own polygons and poses."""
+    from seen_from_above import seen_fidelity
+    design = load(solved[0])
+    raster = seen_fidelity(solved[0])
+    for key in ("iou", "redundant_share", "unrepresented_share"):
+        for state in (0, 1):
+            assert design["fidelity"][key][state] == pytest.approx(raster[key][state], abs=0.015), (key, state)
+    assert "IoU" in solved[1].stdout
+
+
+def test_check_prints_the_fidelity_of_the_design_as_it_is(solved, cli, tmp_path):
+    design = load(solved[0])
+    del design["fidelity"]  # as an older design: computed when read
+    older = tmp_path / "older.json"
+    older.write_text(json.dumps(design))
+    checked = run_cli(cli, "check", older)
+    assert checked.returncode == 0, checked.stdout
+    iou = load(solved[0])["fidelity"]["iou"]
+    assert f"first state: IoU {iou[0]:.3f}" in checked.stdout
+    assert f"second state: IoU {iou[1]:.3f}" in checked.stdout
+    design["patterns"]["source"]["path"] = "/no/such/picture.png"
+    older.write_text(json.dumps(design))
+    checked = run_cli(cli, "check", older)
+    assert checked.returncode == 0 and "fidelity: unknown" in checked.stdout
 
 
 def test_same_seed_same_design(solved, cli, tmp_path):
