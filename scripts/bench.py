@@ -20,8 +20,17 @@ CASES = [
     ("car-robot", "car", "robot", "picture"),
     ("egg-chick", "egg", "chick", "picture"),
     ("caterpillar-butterfly", "caterpillar", "butterfly", "picture"),
+    ("balloon-rocket", "balloon", "rocket", "picture"),
+    ("penguin-bear", "penguin", "bear", "picture"),
+    ("heart-rose", "heart", "rose", "picture"),
 ]
-TARGET_SECONDS = {"simple": 10.0, "picture": 60.0}
+TARGET_SECONDS = {"simple": 10.0, "picture": 20.0}
+# What a reader must see (issue 11): every flat state's IoU at least this
+# (heart to rose, as extreme a pair as any, at least 0.70), and 0.90 on
+# average over every state of every case.
+TARGET_IOU = 0.85
+TARGET_IOU_EXTREME = {"heart-rose": 0.70}
+TARGET_MEAN_IOU = 0.90
 
 
 def counts(tree):
@@ -57,13 +66,17 @@ def run_case(binary, out_dir, name, source, target, preset, paper_limit):
         "mechanisms": counts(design["linkage_tree"]),
         "configuration": stats["configuration"],
         "check": "pass" if check.returncode == 0 else "FAIL",
+        "iou": design["fidelity"]["iou"],
+        "redundant_share": design["fidelity"]["redundant_share"],
+        "unrepresented_share": design["fidelity"]["unrepresented_share"],
     })
     return row
 
 
 def table(rows):
     head = f"{'case':<22} {'preset':<6} {'wall s':>7} {'evals':>7} {'ev/s':>6} {'E':>7} {'Ec':>7} {'Ea':>7} {'Ef':>7} " \
-           f"{'PM':>2} {'VM':>2} {'SM':>2} {'EP':>2} {'free':>4} {'check':>5}  note"
+           f"{'PM':>2} {'VM':>2} {'SM':>2} {'EP':>2} {'free':>4} {'check':>5} {'IoU 1':>5} {'IoU 2':>5} " \
+           f"{'red 1':>5} {'red 2':>5}  note"
     lines = [head, "-" * len(head)]
     for r in rows:
         if "error" in r:
@@ -76,10 +89,14 @@ def table(rows):
         kind = next(k for n, _, _, k in CASES if n == r["case"])
         if r["preset"] == "fast" and r["wall_s"] > TARGET_SECONDS[kind]:
             notes.append(f"over the {TARGET_SECONDS[kind]:.0f} s target")
+        floor = TARGET_IOU_EXTREME.get(r["case"], TARGET_IOU)
+        if r["preset"] == "fast" and min(r["iou"]) < floor:
+            notes.append(f"IoU under {floor:.2f}")
         lines.append(
             f"{r['case']:<22} {r['preset']:<6} {r['wall_s']:7.1f} {r['evaluations']:7d} {r['evaluations_per_s']:6.0f} "
             f"{r['E']:7.4f} {r['Ec']:7.4f} {r['Ea']:7.4f} {r['Ef']:7.4f} {m['PM']:2d} {m['VM']:2d} {m['SM']:2d} {m['EP']:2d} "
-            f"{'yes' if r['collision_free'] else 'no':>4} {r['check']:>5}  {', '.join(notes)}")
+            f"{'yes' if r['collision_free'] else 'no':>4} {r['check']:>5} {r['iou'][0]:5.3f} {r['iou'][1]:5.3f} "
+            f"{r['redundant_share'][0]:5.2f} {r['redundant_share'][1]:5.2f}  {', '.join(notes)}")
     return "\n".join(lines)
 
 
@@ -101,16 +118,24 @@ def main():
         for preset in args.presets.split(","):
             rows.append(run_case(args.binary, out_dir, name, source, target, preset, args.paper_limit))
             print(table(rows[-1:]).splitlines()[-1], flush=True)
-    # Energy of fast against paper on each case.
+    # What a reader sees, fast against paper on each case: the two presets
+    # rank by different objectives (fast by the refined silhouette, paper by
+    # the published energy), so the common measure is the fidelity.
     for name, *_ in CASES:
-        pair = {r["preset"]: r for r in rows if r["case"] == name and "E" in r}
+        pair = {r["preset"]: r for r in rows if r["case"] == name and "iou" in r}
         if "fast" in pair and "paper" in pair:
-            pair["fast"]["no_worse_than_paper"] = pair["fast"]["E"] <= pair["paper"]["E"] + 1e-9
+            pair["fast"]["no_worse_than_paper"] = sum(pair["fast"]["iou"]) >= sum(pair["paper"]["iou"]) - 1e-9
     print()
     print(table(rows))
     worse = [r["case"] for r in rows if r.get("no_worse_than_paper") is False]
     if worse:
-        print("fast is worse than paper on:", ", ".join(worse))
+        print("fast shows the pictures less well than paper on:", ", ".join(worse))
+    fast = [r for r in rows if r["preset"] == "fast" and "iou" in r]
+    if fast:
+        states = [v for r in fast for v in r["iou"]]
+        mean = sum(states) / len(states)
+        print(f"fast: mean IoU over {len(states)} states {mean:.3f} (target {TARGET_MEAN_IOU:.2f}), "
+              f"lowest {min(states):.3f}")
     (out_dir / "bench.json").write_text(json.dumps(rows, indent=1))
     print(f"\nbench: designs and bench.json in {out_dir}/ (paper preset capped at {args.paper_limit:.0f} s)")
     return 0
