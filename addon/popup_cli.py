@@ -162,7 +162,7 @@ def main(argv):
     progress = pipeline.Progress(echo=True)
     design_text = pipeline.solve(nat, pipeline.solve_arguments(settings, args.device), progress)
     print("popup: painting the faces at %d dpi" % args.dpi, flush=True)
-    design = pipeline.paint(nat, design_text, out, args.dpi)
+    design = pipeline.paint(nat, design_text, out, args.dpi, args.redundant_paint)
     root = pipeline.build(scene, nat, design, out, args.thickness, name="Pop-up")
     energy = design.get("energy", {})
     print("popup: %d patches, energy %.4f, %s" % (len(design["patches"]), energy.get("E", float("nan")),

@@ -104,7 +104,7 @@ def generate_request(settings):
     """Everything a Generate uses, read once when it starts: an undo or an
     edit of the panel during the solve changes nothing of this one."""
     return {"solve": pipeline.solve_arguments(settings, preferences.device()), "dpi": settings.dpi,
-            "thickness": settings.thickness}
+            "redundant_paint": settings.redundant_paint, "thickness": settings.thickness}
 
 
 class POPUP_OT_generate(bpy.types.Operator):
@@ -187,7 +187,7 @@ class POPUP_OT_generate(bpy.types.Operator):
         name = os.path.splitext(os.path.basename(arguments["source"]))[0] + " to " + \
             os.path.splitext(os.path.basename(arguments["target"]))[0]
         folder = pipeline.work_folder(name)
-        design = pipeline.paint(native.module, design_text, folder, request["dpi"])
+        design = pipeline.paint(native.module, design_text, folder, request["dpi"], request["redundant_paint"])
         root = pipeline.build(context.scene, native.module, design, folder, request["thickness"],
                               name="Pop-up " + name)
         root.popup.made_with = json.dumps({k: v for k, v in arguments.items() if k not in ("source", "target")})
@@ -258,7 +258,8 @@ class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
         painted = all(os.path.isfile(pipeline.picture_path(current.get("patterns", {}).get(k, {}).get("path", "")))
                       for k in ("source", "target"))
         if painted:
-            design = pipeline.paint(native.module, json.dumps(design), folder, context.scene.popup.dpi)
+            design = pipeline.paint(native.module, json.dumps(design), folder, context.scene.popup.dpi,
+                                    context.scene.popup.redundant_paint)
         root_name, thickness, made_with = root.name, context.scene.popup.thickness, root.popup.made_with
         new_root = pipeline.build(context.scene, native.module, design, folder, thickness, name=root_name,
                                   replace=root)

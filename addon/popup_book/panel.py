@@ -84,6 +84,7 @@ class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
         col.prop(settings, "refine")
         sub = col.column(align=True)
         sub.prop(settings, "dpi", text="Texture (dpi)")
+        sub.prop(settings, "redundant_paint")
         sub.prop(settings, "thickness", text="Thickness (mm)")
 
 

@@ -59,7 +59,7 @@ def picture_path(path):
     return bpy.path.abspath(path) if path.startswith("//") else path
 
 
-def paint(native, design_text, folder, dpi):
+def paint(native, design_text, folder, dpi, redundant_paint="average"):
     """Writes design.json (painted, textures beside it) into `folder`; returns
     the design. The file names its pictures relative to itself; the design
     returned, absolutely."""
@@ -72,7 +72,7 @@ def paint(native, design_text, folder, dpi):
     path = os.path.join(folder, "design.json")
     with open(path, "w") as f:
         json.dump(design, f)
-    native.paint(path, path, float(dpi))
+    native.paint(path, path, float(dpi), redundant_paint)
     with open(path) as f:
         design = json.load(f)
     for key, pattern in design.get("patterns", {}).items():

@@ -34,7 +34,8 @@ constexpr const char* kUsage =
     "  simulate DESIGN.json -o OUT.json [--samples N]   recompute the motion from the linkage tree\n"
     "  check DESIGN.json [--ground-collision on|off]     invariants, degrees of freedom, collisions\n"
     "  solve SOURCE TARGET -o DESIGN.json [options]      design a pop-up from two pictures\n"
-    "  paint DESIGN.json -o OUT.json [--dpi N]           paint both faces of every patch\n"
+    "  paint DESIGN.json -o OUT.json [--dpi N] [--redundant-paint average|page]\n"
+    "                                                    paint both faces of every patch\n"
     "  blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg]  the printable pieces, to cut, fold and glue\n"
     "\n"
     "Run 'popup-book <command> --help' for a command's options.\n";
@@ -73,13 +74,15 @@ constexpr const char* kSolveUsageTail =
     "written, marked as colliding).\n";
 
 constexpr const char* kPaintUsage =
-    "usage: popup-book paint DESIGN.json -o OUT.json [--dpi N]\n"
+    "usage: popup-book paint DESIGN.json -o OUT.json [--dpi N] [--redundant-paint average|page]\n"
     "\n"
     "Paints both faces of every patch from the design's two pictures (the face\n"
     "rules of the paper's section 4.4) at N dots per inch (default 300; less\n"
     "for a preview), and the page under the pop-up where a picture shows\n"
     "through; writes one PNG per face (and page.png) into OUT_textures/ beside\n"
-    "OUT.json and the design, referencing them, to OUT.json.\n";
+    "OUT.json and the design, referencing them, to OUT.json. Paper that no\n"
+    "picture covers is painted the average colour of the two pictures, as the\n"
+    "paper does, or with --redundant-paint page the page's own colour.\n";
 
 constexpr const char* kBlueprintUsage =
     "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N]\n"
@@ -393,11 +396,16 @@ int solve_command(int argc, char** argv) {
 }
 
 int paint_command(int argc, char** argv) {
-  const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi"}, kPaintUsage);
+  const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi", "--redundant-paint"}, kPaintUsage);
   if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
   const std::string out = output_path(args, "paint needs -o OUT.json");
   popup::PaintOptions options;
   if (args.flags.count("--dpi")) options.dpi = table_number(popup::option_spec("dpi"), "--dpi", args.flags.at("--dpi"));
+  if (args.flags.count("--redundant-paint")) {
+    const std::string v = args.flags.at("--redundant-paint");
+    if (v != "average" && v != "page") throw UsageError{"--redundant-paint takes average or page, not '" + v + "'"};
+    options.redundant = popup::redundant_paint_from_string(v);
+  }
 
   const popup::PaintedDesign painted = popup::paint_design_file(args.positional[0], out, options);
   std::cout << "wrote " << out << " and " << painted.faces << " face textures and the page's at " << options.dpi

@@ -156,10 +156,11 @@ std::vector<std::vector<std::vector<double>>> poses_at(const std::string& design
   return out;
 }
 
-int paint(const std::string& design_path, const std::string& out_path, double dpi) {
+int paint(const std::string& design_path, const std::string& out_path, double dpi, const std::string& redundant) {
   popup::PaintOptions options;
   popup::require_in_range("dpi", dpi);
   options.dpi = dpi;
+  options.redundant = popup::redundant_paint_from_string(redundant);
   py::gil_scoped_release release;
   return popup::paint_design_file(design_path, out_path, options).faces;
 }
@@ -254,6 +255,7 @@ PYBIND11_MODULE(_popup_native, m) {
         "Poses of every patch at each state t in [0, 1]: [per t][per patch] 16 numbers row-major (mm).");
   m.def("paint", &paint, py::arg("design_path"), py::arg("out_path"),
         py::arg("dpi") = popup::option_spec("dpi").default_value,
+        py::arg("redundant_paint") = popup::option_spec("redundant_paint").default_choice,
         "Paints both faces of every patch and the page; writes the PNGs beside out_path and the design\n"
         "with its textures there. Returns the number of face textures.");
   m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",

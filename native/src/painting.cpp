@@ -52,6 +52,14 @@ cv::Vec4b bgra(const Eigen::Vector4d& rgba) {
 
 }  // namespace
 
+const char* to_string(RedundantPaint paint) { return paint == RedundantPaint::Page ? "page" : "average"; }
+
+RedundantPaint redundant_paint_from_string(const std::string& name) {
+  if (name == "average") return RedundantPaint::Average;
+  if (name == "page") return RedundantPaint::Page;
+  throw Error("unknown redundant paint '" + name + "' (expected average or page)");
+}
+
 std::vector<FaceTexture> paint_faces(const Mechanism& m, const Pattern& source, const Pattern& target,
                                      const PaintOptions& options) {
   if (!(options.dpi > 0 && options.dpi <= 1200)) throw Error("texture resolution must be 1 to 1200 dpi");
@@ -61,7 +69,9 @@ std::vector<FaceTexture> paint_faces(const Mechanism& m, const Pattern& source, 
   const VisibilityRaster views[2] = {visibility(layouts[0], options.visibility_mm),
                                      visibility(layouts[1], options.visibility_mm)};
   const std::vector<Pose> end = body_poses(m, 1.0);
-  const Eigen::Vector4d average = 0.5 * (mean_colour(source) + mean_colour(target));
+  const Eigen::Vector4d average = options.redundant == RedundantPaint::Page
+                                      ? page_colour()
+                                      : Eigen::Vector4d(0.5 * (mean_colour(source) + mean_colour(target)));
 
   std::vector<FaceTexture> faces;
   for (const Patch& patch : m.patches) {

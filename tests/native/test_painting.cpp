@@ -29,7 +29,7 @@ struct Scene {
   Pattern source, target;
   std::vector<FaceTexture> faces;
   // The source leaves out the coupler's far end (y > 20): a redundant region.
-  explicit Scene(double source_top = 40.0) {
+  explicit Scene(double source_top = 40.0, RedundantPaint redundant = RedundantPaint::Average) {
     LinkageTree tree = testing::example("pm_root").tree;
     tree.pull_tab.enabled = false;
     mechanism = build_mechanism(tree);
@@ -43,6 +43,7 @@ struct Scene {
     place_on_page(source, target, page);
     PaintOptions options;
     options.dpi = 50.8;  // 0.5 mm per pixel keeps the test quick
+    options.redundant = redundant;
     faces = paint_faces(mechanism, source, target, options);
   }
   const FaceTexture& face(int node, int index, int side) const {
@@ -128,6 +129,17 @@ TEST(Painting, RedundantRegionsTakeTheAverageColour) {
   // The average of the two pictures' colours is a fixed colour: the same
   // across the whole redundant strip.
   EXPECT_LT(error(far_end, coupler.colour_at({-40, 35})), 1.0 / 255);
+}
+
+TEST(Painting, RedundantRegionsCanTakeThePagesColour) {
+  const Scene average(20.0), page(20.0, RedundantPaint::Page);
+  const Eigen::Vector4d far_end = page.face(0, 3, 1).colour_at({0, 30});
+  EXPECT_LT(error(far_end, page_colour()), 1.0 / 255);
+  EXPECT_GT(error(average.face(0, 3, 1).colour_at({0, 30}), page_colour()), 10.0 / 255);
+  // The pictures are painted as before.
+  EXPECT_LT(error(page.face(0, 3, 1).colour_at({0, 10}), page.source.colour_at({0, 10})), 3.0 / 255);
+  EXPECT_EQ(redundant_paint_from_string(to_string(RedundantPaint::Page)), RedundantPaint::Page);
+  EXPECT_NE(testing::error_message([] { redundant_paint_from_string("grey"); }).find("average or page"), std::string::npos);
 }
 
 TEST(Painting, ThePageShowsWhatNoPatchCovers) {

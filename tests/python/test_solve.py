@@ -251,6 +251,8 @@ def test_paint_refuses_what_it_cannot_paint(solved, cli, tmp_path):
     for dpi in ("5", "5000", "abc"):
         done = run_cli(cli, "paint", solved[0], "-o", out, "--dpi", dpi)
         assert done.returncode == 2 and "--dpi" in done.stderr
+    grey = run_cli(cli, "paint", solved[0], "-o", out, "--redundant-paint", "grey")
+    assert grey.returncode == 2 and "--redundant-paint takes average or page" in grey.stderr
     bare = run_cli(cli, "paint", ROOT / "blend_samples" / "designs" / "pm_root.json", "-o", out)
     assert bare.returncode == 1 and "no pictures" in bare.stderr
     moved = load(solved[0])

@@ -6,7 +6,9 @@
 //   - a face seen in one state only takes that state's picture whole;
 //   - a face seen in neither takes the source picture;
 //   - wherever the chosen picture has no shape (a redundant region), the
-//     average colour of the two patterns;
+//     average colour of the two patterns, as the paper does, or the page's
+//     own colour, so that paper left standing where no picture is blends
+//     into the page (PaintOptions::redundant);
 //   - unrepresented regions (a picture's shape that no patch covers) are
 //     painted on the page under the pop-up.
 // Images live in each patch's own flat frame (the layout at t = 0, seen from
@@ -15,6 +17,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "popup/mechanism.h"
@@ -22,8 +25,16 @@
 
 namespace popup {
 
+enum class RedundantPaint { Average, Page };
+const char* to_string(RedundantPaint paint);
+RedundantPaint redundant_paint_from_string(const std::string& name);  // throws popup::Error
+
+// The page's colour (book paper, RGBA 0..1), as the add-on shows the page.
+inline Eigen::Vector4d page_colour() { return {0.93, 0.91, 0.86, 1.0}; }
+
 struct PaintOptions {
   double dpi = 300.0;        // 300 for print, less for a preview
+  RedundantPaint redundant = RedundantPaint::Average;
   double visibility_mm = 0.25;  // resolution of the visibility rasters behind the rules
 };
 
