@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "popup/craft_limits.h"
 #include "popup/error.h"
 #include "popup/motion.h"
 
@@ -148,6 +149,12 @@ VisibilityRaster refined_view(const Mechanism& m, const FlatLayout layouts[2], c
   const std::vector<Pose> end = body_poses(m, 1.0);
   std::vector<Eigen::AlignedBox2d> boxes(n);
   std::vector<Pose> to_other(n);
+  // Refinement keeps a strip of the craft limit's width along each hinge.
+  const double strip = CraftLimits{}.min_strip_mm;
+  std::vector<std::vector<const Hinge*>> hinges(n);
+  for (const Hinge& h : m.hinges)
+    for (int side = 0; side < 2; ++side)
+      if (h.patches[side] >= 0) hinges[static_cast<size_t>(h.patches[side])].push_back(&h);
   for (size_t q = 0; q < n; ++q) {
     for (const Vec2& v : layouts[state].polygons[q]) boxes[q].extend(v);
     // Where a point of patch q seen here lies in the other state (the
@@ -168,6 +175,9 @@ VisibilityRaster refined_view(const Mechanism& m, const FlatLayout layouts[2], c
         needed = m.patches[q].role == PatchRole::Slide;
         if (needed) break;
         const Vec3 p = to_other[q] * lift(point);
+        const Vec2 flat = state == 0 ? point : Vec2(p.x(), p.y());
+        for (const Hinge* h : hinges[q]) needed = needed || distance_to_segment(flat, h->line[0], h->line[1]) <= strip;
+        if (needed) break;
         const int col = static_cast<int>(std::floor((p.x() - there.origin_mm.x()) / there.mm_per_px));
         const int row = static_cast<int>(std::floor((there.origin_mm.y() - p.y()) / there.mm_per_px));
         if (col < 0 || col >= there.width || row < 0 || row >= there.height) continue;

@@ -98,8 +98,8 @@ AreaCounts area_counts(const Mechanism& mechanism, const FlatLayout layouts[2], 
                        const std::vector<unsigned char> masks[2]);
 // The view of flat state `state` once refined: the covered cells outside its
 // pattern are cleared unless some paper there is what the other state shows
-// inside its pattern (refinement.h keeps exactly that paper, less its craft
-// limits); `kept` counts those left.
+// inside its pattern, a hinge strip or a slide patch (what refinement.h
+// keeps, less its other craft limits); `kept` counts those left.
 VisibilityRaster refined_view(const Mechanism& mechanism, const FlatLayout layouts[2],
                               const VisibilityRaster rasters[2], const std::vector<unsigned char> masks[2], int state,
                               long& kept);
