@@ -84,7 +84,7 @@ def test_alternatives_are_ranked_and_distinct(solved):
     # the shape context and flip terms with the refined IoU deficit.
     def seen(entry):
         e, iou = entry["energy"], entry["fidelity"]["iou"]
-        return 0.4 * (e["Ec"] + 2.5 * ((1 - iou[0]) + (1 - iou[1]))) + 0.6 * e["Ef"]
+        return 0.4 * (e["Ec"] + 4.0 * ((1 - iou[0]) + (1 - iou[1]))) + 0.6 * e["Ef"]
     ranks = [seen(design)] + [seen(a) for a in alternatives]
     assert ranks == sorted(ranks)
     for a in alternatives:  # each carries its own refined outlines

@@ -83,8 +83,9 @@ struct SolveOptions {
   double fast_min_gain = 1e-3;  // the least energy a new node must save
   // How much the refined silhouette's IoU deficit weighs against the shape
   // context in the fast preset's objective (energy.h, Objective::Seen).
-  // Measured on the bench pairs: 2.5 gave a mean IoU about 0.04 above 1.0.
-  double fast_seen_weight = 2.5;
+  // Measured on the nine bench pairs: a mean IoU of 0.75 at 1, 0.79 at 2.5
+  // and at 4, where the worst state's rose from 0.58 to 0.65.
+  double fast_seen_weight = 4.0;
 
   // Throws popup::Error naming the option and its allowed range.
   void validate() const;
