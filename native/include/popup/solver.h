@@ -83,8 +83,9 @@ struct SolveOptions {
   double fast_min_gain = 1e-3;  // the least energy a new node must save
   // How much the refined silhouette's IoU deficit weighs against the shape
   // context in the fast preset's objective (energy.h, Objective::Seen).
-  // Measured on the nine bench pairs: a mean IoU of 0.75 at 1, 0.79 at 2.5
-  // and at 4, where the worst state's rose from 0.58 to 0.65.
+  // Measured on the nine bench pairs: 2.5 and 4 give the same mean IoU
+  // (0.79), and at 4 the worst state's is 0.65 instead of 0.58; an earlier
+  // version of the estimate did clearly worse at 1 than at 2.5.
   double fast_seen_weight = 4.0;
 
   // Throws popup::Error naming the option and its allowed range.
