@@ -14,11 +14,15 @@
 #include "popup/design_painting.h"
 #include "popup/error.h"
 #include "popup/invariants.h"
+#include "popup/output_file.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <new>
 #include <unistd.h>
 
 namespace {
@@ -140,10 +144,14 @@ Arguments parse(int argc, char** argv, const std::vector<std::string>& known, co
   return args;
 }
 
-// The file named by -o (or --output).
-std::string output_path(const Arguments& args, const char* missing) {
-  for (const char* flag : {"--output", "-o"})
-    if (args.flags.count(flag) && !args.flags.at(flag).empty()) return args.flags.at(flag);
+// The file named by -o (or --output), checked writable before any work.
+std::string output_path(const Arguments& args, const char* missing, const char* what) {
+  for (const char* flag : {"--output", "-o"}) {
+    if (!args.flags.count(flag)) continue;
+    if (args.flags.at(flag).empty()) throw UsageError{std::string(flag) + " needs a file name, not an empty one"};
+    popup::check_output_path(args.flags.at(flag), what);
+    return args.flags.at(flag);
+  }
   throw UsageError{missing};
 }
 
@@ -167,7 +175,7 @@ int whole_number(const std::string& flag, const std::string& text, int lo, int h
 int simulate_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--samples", "--max-step"}, kSimulateUsage);
   if (args.positional.size() != 1) throw UsageError{"simulate takes one design file"};
-  const std::string out = output_path(args, "simulate needs -o OUT.json");
+  const std::string out = output_path(args, "simulate needs -o OUT.json", "design file");
   popup::MotionOptions options;
   if (args.flags.count("--samples")) options.min_samples = whole_number("--samples", args.flags.at("--samples"), 64, 100000);
   if (args.flags.count("--max-step")) options.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
@@ -243,7 +251,7 @@ int solve_command(int argc, char** argv) {
                                 "--page-size", "--threads", "--device", "--time-limit", "--alternatives"},
                                kSolveUsage, {"--ground-collision", "--no-ground-collision", "--no-refine"});
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
-  const std::string out = output_path(args, "solve needs -o DESIGN.json");
+  const std::string out = output_path(args, "solve needs -o DESIGN.json", "design file");
   auto flag = [&](const char* name) { return args.flags.count(name) ? args.flags.at(name) : std::string(); };
 
   popup::DesignOptions request;
@@ -269,6 +277,7 @@ int solve_command(int argc, char** argv) {
   options.ground_collision = args.flags.count("--no-ground-collision") == 0;
   request.refine = args.flags.count("--no-refine") == 0;
   if (!flag("--page-size").empty()) page_size(flag("--page-size"), request.page.width_mm, request.page.height_mm);
+  popup::check_page_size(request.page.width_mm, request.page.height_mm);  // before the pictures are read
 
   // Progress: a line redrawn on a terminal, a line every few seconds otherwise.
   const bool terminal = isatty(STDERR_FILENO);
@@ -310,7 +319,7 @@ int solve_command(int argc, char** argv) {
 int paint_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi"}, kPaintUsage);
   if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
-  const std::string out = output_path(args, "paint needs -o OUT.json");
+  const std::string out = output_path(args, "paint needs -o OUT.json", "design file");
   popup::PaintOptions options;
   if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 10, 1200);
 
@@ -323,7 +332,7 @@ int paint_command(int argc, char** argv) {
 int blueprint_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage);
   if (args.positional.size() != 1) throw UsageError{"blueprint takes one design file"};
-  const std::string out = output_path(args, "blueprint needs -o OUT.pdf");
+  const std::string out = output_path(args, "blueprint needs -o OUT.pdf", "PDF");
   popup::BlueprintOptions options;
   if (args.flags.count("--paper")) {
     const std::string paper = args.flags.at("--paper");
@@ -332,6 +341,10 @@ int blueprint_command(int argc, char** argv) {
   }
   if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 30, 1200);
   const std::string svg = args.flags.count("--svg") ? args.flags.at("--svg") : "";
+  if (args.flags.count("--svg")) {
+    if (svg.empty()) throw UsageError{"--svg needs a file name, not an empty one"};
+    popup::check_output_path(svg, "SVG");
+  }
   const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
   std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "
             << bp.pages.size() << " " << popup::to_string(options.paper) << " sheets and " << bp.assembly_pages.size()
@@ -339,9 +352,19 @@ int blueprint_command(int argc, char** argv) {
   return 0;
 }
 
+// Ctrl-C or a kill: the temporary files of unfinished outputs go, the
+// previous outputs stay, and the process ends by the signal as it would have.
+void on_interrupt(int signal_number) {
+  popup::remove_partial_outputs();
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
   try {
     if (argc < 2) throw UsageError{"no command given"};
     const std::string command = argv[1];
@@ -360,6 +383,12 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const popup::Error& e) {
     std::cerr << "popup-book: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "popup-book: out of memory: the pictures or the design are too large for this machine\n";
+    return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "popup-book: " << e.path1().string() << ": " << e.code().message() << "\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "popup-book: internal error: " << e.what() << "\n";

@@ -22,13 +22,7 @@ using nlohmann::json;
 namespace {
 
 popup::Design parse(const std::string& design_json, popup::Derived derived = popup::Derived::Verify) {
-  json j;
-  try {
-    j = json::parse(design_json);
-  } catch (const json::parse_error& e) {
-    throw popup::Error(std::string("design: not valid JSON (") + e.what() + ")");
-  }
-  return popup::design_from_json(j, "design", derived);
+  return popup::design_from_json(popup::parse_design_text(design_json, "design"), "design", derived);
 }
 
 std::string simulate(const std::string& design_json, int samples, double max_step_mm) {

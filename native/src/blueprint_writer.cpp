@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -16,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "popup/error.h"
+#include "popup/output_file.h"
 
 namespace popup {
 namespace {
@@ -61,8 +61,9 @@ class Canvas {
 
 class PdfCanvas : public Canvas {
  public:
-  PdfCanvas(const std::string& path, double width_mm, double height_mm) : path_(path) {
-    surface_ = cairo_pdf_surface_create(path.c_str(), width_mm * kPointsPerMm, height_mm * kPointsPerMm);
+  PdfCanvas(const std::string& path, double width_mm, double height_mm) : path_(path), file_(path, "PDF") {
+    surface_ = cairo_pdf_surface_create_for_stream(write_to_file, &file_, width_mm * kPointsPerMm,
+                                                   height_mm * kPointsPerMm);
     cr_ = cairo_create(surface_);
     check();
     cairo_scale(cr_, kPointsPerMm, kPointsPerMm);  // draw in millimetres
@@ -76,6 +77,7 @@ class PdfCanvas : public Canvas {
     cairo_show_page(cr_);
     cairo_surface_finish(surface_);
     check();
+    file_.commit();
   }
   void path(Layer, const std::vector<Vec2>& points, bool closed, const Style& style) override {
     if (points.empty()) return;
@@ -142,7 +144,16 @@ class PdfCanvas : public Canvas {
     if (cairo_surface_status(surface_) != CAIRO_STATUS_SUCCESS || cairo_status(cr_) != CAIRO_STATUS_SUCCESS)
       throw Error("cannot write PDF '" + path_ + "': " + cairo_status_to_string(cairo_surface_status(surface_)));
   }
+  static cairo_status_t write_to_file(void* file, const unsigned char* data, unsigned int length) {
+    try {
+      static_cast<OutputFile*>(file)->write(data, length);
+      return CAIRO_STATUS_SUCCESS;
+    } catch (const Error&) {
+      return CAIRO_STATUS_WRITE_ERROR;
+    }
+  }
   std::string path_;
+  OutputFile file_;  // the PDF goes in place only once finished
   cairo_surface_t* surface_ = nullptr;
   cairo_t* cr_ = nullptr;
 };
@@ -241,8 +252,7 @@ class SvgCanvas : public Canvas {
   void write(const std::string& path, double width_mm, double height_mm, int pages, const std::string& title) const {
     const double gap = 10.0;
     const double total = pages * width_mm + (pages - 1) * gap;
-    std::ofstream out(path);
-    if (!out) throw Error("cannot write SVG '" + path + "'");
+    std::ostringstream out;
     out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
         << "<svg xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\"\n"
         << "     xmlns:inkscape=\"http://www.inkscape.org/namespaces/inkscape\"\n"
@@ -265,7 +275,7 @@ class SvgCanvas : public Canvas {
       out << "</g>\n";
     }
     out << "</svg>\n";
-    if (!out) throw Error("writing SVG '" + path + "' failed (disk full?)");
+    write_output_file(path, "SVG", out.str());
   }
 
  private:
@@ -532,6 +542,8 @@ void write_blueprint_svg(const Blueprint& bp, const std::string& path, const std
 
 Blueprint make_blueprint(const std::string& design_path, const std::string& pdf_path, const std::string& svg_path,
                          BlueprintOptions options) {
+  check_output_path(pdf_path, "PDF");
+  if (!svg_path.empty()) check_output_path(svg_path, "SVG");
   const Design design = read_design(design_path);
   options.texture_directory = std::filesystem::absolute(design_path).parent_path().string();
   const Blueprint bp = layout_blueprint(design, options);

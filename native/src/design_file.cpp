@@ -1,10 +1,16 @@
 #include "popup/design_file.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "popup/error.h"
+#include "popup/output_file.h"
 
 namespace popup {
 
@@ -53,9 +59,23 @@ class Reader {
     if (!std::isfinite(v)) fail(where, "expected a finite number");
     return v;
   }
-  int integer(const json& j, const std::string& where) const {
+  // A number within [lo, hi]; `unit` follows the bounds in the message.
+  double number(const json& j, const std::string& where, double lo, double hi, const char* unit = "") const {
+    const double v = number(j, where);
+    if (!(v >= lo && v <= hi)) fail(where, "must be from " + text_of(lo) + " to " + text_of(hi) + unit + ", not " + text_of(v));
+    return v;
+  }
+  // A coordinate, length or angle of the design.
+  double coordinate(const json& j, const std::string& where) const {
+    return number(j, where, -kMaxDesignCoordinateMm, kMaxDesignCoordinateMm, " (mm or degrees)");
+  }
+  // A whole number within [lo, hi], read without wrapping.
+  int integer(const json& j, const std::string& where, long long lo, long long hi) const {
     if (!j.is_number_integer()) fail(where, "expected a whole number");
-    return j.get<int>();
+    const bool above = j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(hi);
+    if (above || j.get<long long>() < lo || j.get<long long>() > hi)
+      fail(where, "must be from " + std::to_string(lo) + " to " + std::to_string(hi) + ", not " + j.dump());
+    return static_cast<int>(j.get<long long>());
   }
   std::string text(const json& j, const std::string& where) const {
     if (!j.is_string()) fail(where, "expected a string");
@@ -67,11 +87,16 @@ class Reader {
   }
   Vec2 vec2(const json& j, const std::string& where) const {
     if (!j.is_array() || j.size() != 2) fail(where, "expected a point [x, y]");
-    return {number(j[0], where + "[0]"), number(j[1], where + "[1]")};
+    return {coordinate(j[0], where + "[0]"), coordinate(j[1], where + "[1]")};
   }
   const std::string& origin() const { return origin_; }
 
  private:
+  static std::string text_of(double v) {
+    std::ostringstream out;
+    out << v;
+    return out.str();
+  }
   std::string origin_;
 };
 
@@ -80,11 +105,17 @@ std::string at(const std::string& base, size_t i) { return base + "[" + std::to_
 LinkageTree read_tree(const Reader& r, const json& j) {
   LinkageTree tree;
   const json& nodes = r.array(r.member(j, "linkage_tree", "nodes"), "linkage_tree.nodes");
+  // Beyond what solve designs the mechanism and its checks grow without use.
+  constexpr size_t kMaxNodes = kMaxTreeMechanisms + kMaxTreeExtendedPatches;
+  if (nodes.size() > kMaxNodes)
+    r.fail("linkage_tree.nodes", "holds " + std::to_string(nodes.size()) + " nodes; a design has at most " +
+                                     std::to_string(kMaxNodes) + " (" + std::to_string(kMaxTreeMechanisms) +
+                                     " mechanisms and " + std::to_string(kMaxTreeExtendedPatches) + " extended patches)");
   for (size_t i = 0; i < nodes.size(); ++i) {
     const std::string where = at("linkage_tree.nodes", i);
     const json& n = nodes[i];
     LinkageNode node;
-    node.id = r.integer(r.member(n, where, "id"), where + ".id");
+    node.id = r.integer(r.member(n, where, "id"), where + ".id", 0, static_cast<long long>(kMaxNodes));
     if (node.id != static_cast<int>(i)) r.fail(where + ".id", "node ids must be 0, 1, 2, ... in order");
     try {
       node.type = node_type_from_string(r.text(r.member(n, where, "type"), where + ".type"));
@@ -94,18 +125,25 @@ LinkageTree read_tree(const Reader& r, const json& j) {
       r.fail(where, e.what());
     }
     const json& parent = r.member(n, where, "parent");
-    node.parent = parent.is_null() ? -1 : r.integer(parent, where + ".parent");
-    if (n.contains("parent_hinge")) node.parent_hinge = r.integer(n["parent_hinge"], where + ".parent_hinge");
-    if (n.contains("host_patch")) node.host_patch = r.integer(n["host_patch"], where + ".host_patch");
-    if (n.contains("slit_patch")) node.slit_patch = r.integer(n["slit_patch"], where + ".slit_patch");
+    if (!parent.is_null() && i == 0) r.fail(where + ".parent", "the root (the first node) has no parent: null");
+    node.parent = parent.is_null() ? -1 : r.integer(parent, where + ".parent", 0, static_cast<long long>(i) - 1);
+    if (n.contains("parent_hinge")) node.parent_hinge = r.integer(n["parent_hinge"], where + ".parent_hinge", 1, 4);
+    if (n.contains("host_patch")) node.host_patch = r.integer(n["host_patch"], where + ".host_patch", 1, 4);
+    if (n.contains("slit_patch")) node.slit_patch = r.integer(n["slit_patch"], where + ".slit_patch", 1, 4);
     if (n.contains("reverse")) {
       if (!n["reverse"].is_boolean()) r.fail(where + ".reverse", "expected true or false");
       node.reverse = n["reverse"].get<bool>();
     }
     const json& params = r.array(r.member(n, where, "parameters"), where + ".parameters");
-    for (size_t k = 0; k < params.size(); ++k) node.parameters.push_back(r.number(params[k], at(where + ".parameters", k)));
+    if (params.size() > 16) r.fail(where + ".parameters", "holds " + std::to_string(params.size()) + " numbers; a node has at most 13");
+    for (size_t k = 0; k < params.size(); ++k) node.parameters.push_back(r.coordinate(params[k], at(where + ".parameters", k)));
     tree.nodes.push_back(std::move(node));
   }
+  if (tree.mechanism_count() > kMaxTreeMechanisms || tree.extended_patch_count() > kMaxTreeExtendedPatches)
+    r.fail("linkage_tree.nodes", "holds " + std::to_string(tree.mechanism_count()) + " mechanisms and " +
+                                     std::to_string(tree.extended_patch_count()) + " extended patches; at most " +
+                                     std::to_string(kMaxTreeMechanisms) + " and " +
+                                     std::to_string(kMaxTreeExtendedPatches));
   if (j.contains("pull_tab")) {
     const json& t = j["pull_tab"];
     const std::string where = "linkage_tree.pull_tab";
@@ -114,9 +152,9 @@ LinkageTree read_tree(const Reader& r, const json& j) {
       if (!t["enabled"].is_boolean()) r.fail(where + ".enabled", "expected true or false");
       tree.pull_tab.enabled = t["enabled"].get<bool>();
     }
-    if (t.contains("throw")) tree.pull_tab.throw_mm = r.number(t["throw"], where + ".throw");
-    if (t.contains("width")) tree.pull_tab.width_mm = r.number(t["width"], where + ".width");
-    if (t.contains("handle")) tree.pull_tab.handle_mm = r.number(t["handle"], where + ".handle");
+    if (t.contains("throw")) tree.pull_tab.throw_mm = r.number(t["throw"], where + ".throw", 1.0, kMaxPageMm, " mm");
+    if (t.contains("width")) tree.pull_tab.width_mm = r.number(t["width"], where + ".width", 1.0, kMaxPageMm, " mm");
+    if (t.contains("handle")) tree.pull_tab.handle_mm = r.number(t["handle"], where + ".handle", 1.0, kMaxPageMm, " mm");
   }
   return tree;
 }
@@ -129,7 +167,8 @@ void check_patches(const Reader& r, const json& patches, const Mechanism& m) {
   for (size_t i = 0; i < patches.size(); ++i) {
     const std::string where = at("patches", i);
     const Patch& built = m.patches[i];
-    if (r.integer(r.member(patches[i], where, "id"), where + ".id") != built.id) r.fail(where + ".id", "patch ids must be 0, 1, 2, ... in order");
+    if (r.integer(r.member(patches[i], where, "id"), where + ".id", 0, static_cast<long long>(patches.size()) - 1) != built.id)
+      r.fail(where + ".id", "patch ids must be 0, 1, 2, ... in order");
     PatchRole role;
     try {
       role = patch_role_from_string(r.text(r.member(patches[i], where, "role"), where + ".role"));
@@ -158,8 +197,9 @@ void check_joints(const Reader& r, const json& j, const Mechanism& m) {
     for (size_t i = 0; i < hinges.size(); ++i) {
       const std::string where = at("hinges", i);
       const json& pair = r.array(r.member(hinges[i], where, "patches"), where + ".patches");
-      if (pair.size() != 2 || r.integer(pair[0], where + ".patches[0]") != m.hinges[i].patches[0] ||
-          r.integer(pair[1], where + ".patches[1]") != m.hinges[i].patches[1])
+      const long long last = static_cast<long long>(m.patches.size()) - 1;
+      if (pair.size() != 2 || r.integer(pair[0], where + ".patches[0]", 0, last) != m.hinges[i].patches[0] ||
+          r.integer(pair[1], where + ".patches[1]", 0, last) != m.hinges[i].patches[1])
         r.fail(where + ".patches", "does not match the linkage tree");
       const json& line = r.array(r.member(hinges[i], where, "line"), where + ".line");
       if (line.size() != 2) r.fail(where + ".line", "expected two points");
@@ -175,12 +215,15 @@ void check_joints(const Reader& r, const json& j, const Mechanism& m) {
                           std::to_string(m.slits.size()));
     for (size_t i = 0; i < slits.size(); ++i) {
       const std::string where = at("slits", i);
-      if (r.integer(r.member(slits[i], where, "patch"), where + ".patch") != m.slits[i].patch ||
-          r.integer(r.member(slits[i], where, "slide_patch"), where + ".slide_patch") != m.slits[i].slide_patch)
+      const long long last = static_cast<long long>(m.patches.size()) - 1;
+      if (r.integer(r.member(slits[i], where, "patch"), where + ".patch", 0, last) != m.slits[i].patch ||
+          r.integer(r.member(slits[i], where, "slide_patch"), where + ".slide_patch", 0, last) != m.slits[i].slide_patch)
         r.fail(where, "does not match the linkage tree");
       const json& line = r.array(r.member(slits[i], where, "line"), where + ".line");
       if (line.size() != 2) r.fail(where + ".line", "expected two points");
-      for (size_t k = 0; k < 2; ++k) r.vec2(line[k], at(where + ".line", k));
+      for (size_t k = 0; k < 2; ++k)
+        if ((r.vec2(line[k], at(where + ".line", k)) - m.slits[i].line[k]).norm() > 1e-6)
+          r.fail(at(where + ".line", k), "does not match the linkage tree");
     }
   }
 }
@@ -194,7 +237,7 @@ Motion read_motion(const Reader& r, const json& j, const Mechanism& mechanism) {
   if (poses.size() != ts.size())
     r.fail("motion.poses", "has " + std::to_string(poses.size()) + " entries for " + std::to_string(ts.size()) + " values of t");
   for (size_t s = 0; s < ts.size(); ++s) {
-    const double t = r.number(ts[s], at("motion.t", s));
+    const double t = r.number(ts[s], at("motion.t", s), 0.0, 1.0);
     if ((s == 0 && t != 0.0) || (s + 1 == ts.size() && t != 1.0) || (s > 0 && t <= motion.t.back()))
       r.fail(at("motion.t", s), "t must increase from exactly 0 to exactly 1");
     motion.t.push_back(t);
@@ -322,16 +365,16 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
   if (!j.is_object()) r.fail("top level", "expected a JSON object");
   if (r.text(r.member(j, "top level", "format"), "format") != "popup-book/design")
     r.fail("format", "is not \"popup-book/design\": this is not a popup-book design file");
-  const int version = r.integer(r.member(j, "top level", "version"), "version");
+  const json& version = r.member(j, "top level", "version");
+  if (!version.is_number_integer()) r.fail("version", "expected a whole number");
   if (version != 1)
-    r.fail("version", "is " + std::to_string(version) + "; this popup-book reads version 1" +
+    r.fail("version", "is " + version.dump() + "; this popup-book reads version 1" +
                           (version > 1 ? " (the file was written by a newer popup-book)" : ""));
   if (r.text(r.member(j, "top level", "units"), "units") != "mm") r.fail("units", "must be \"mm\"");
   Design d;
   const json& page = r.member(j, "top level", "page");
-  d.page_width_mm = r.number(r.member(page, "page", "width"), "page.width");
-  d.page_height_mm = r.number(r.member(page, "page", "height"), "page.height");
-  if (d.page_width_mm <= 0 || d.page_height_mm <= 0) r.fail("page", "width and height must be positive");
+  d.page_width_mm = r.number(r.member(page, "page", "width"), "page.width", kMinPageMm, kMaxPageMm, " mm");
+  d.page_height_mm = r.number(r.member(page, "page", "height"), "page.height", kMinPageMm, kMaxPageMm, " mm");
   if (j.contains("patterns")) {
     const json& patterns = j["patterns"];
     if (!patterns.is_object()) r.fail("patterns", "expected an object");
@@ -342,7 +385,7 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
       p.path = r.text(r.member(patterns[name], where, "path"), where + ".path");
       const json& b = r.array(r.member(patterns[name], where, "bounds"), where + ".bounds");
       if (b.size() != 4) r.fail(where + ".bounds", "expected [xmin, ymin, xmax, ymax]");
-      for (int k = 0; k < 4; ++k) p.bounds[k] = r.number(b[k], at(where + ".bounds", static_cast<size_t>(k)));
+      for (int k = 0; k < 4; ++k) p.bounds[k] = r.coordinate(b[k], at(where + ".bounds", static_cast<size_t>(k)));
       if (p.bounds[0] >= p.bounds[2] || p.bounds[1] >= p.bounds[3]) r.fail(where + ".bounds", "needs xmin < xmax and ymin < ymax");
       *ref = p;
     }
@@ -363,9 +406,14 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     const json& outlines = r.array(j["outlines"], "outlines");
     for (size_t i = 0; i < outlines.size(); ++i) {
       const std::string where = at("outlines", i);
-      const int patch = r.integer(r.member(outlines[i], where, "patch"), where + ".patch");
+      const int patch = r.integer(r.member(outlines[i], where, "patch"), where + ".patch", 0,
+                                  static_cast<long long>(d.mechanism.patches.size()) - 1);
       if (d.outlines.count(patch)) r.fail(where + ".patch", "patch " + std::to_string(patch) + " has two outlines");
       const json& polygon = r.array(r.member(outlines[i], where, "polygon"), where + ".polygon");
+      constexpr size_t kMaxOutlineVertices = 100000;
+      if (polygon.size() > kMaxOutlineVertices)
+        r.fail(where + ".polygon", "has " + std::to_string(polygon.size()) + " vertices; at most " +
+                                       std::to_string(kMaxOutlineVertices));
       Polygon2& outline = d.outlines[patch];
       for (size_t k = 0; k < polygon.size(); ++k) outline.push_back(r.vec2(polygon[k], at(where + ".polygon", k)));
     }
@@ -408,15 +456,16 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     for (size_t i = 0; i < textures.size(); ++i) {
       const std::string where = at("textures", i);
       const json& patch_id = r.member(textures[i], where, "patch");  // null: the page
-      const int patch = patch_id.is_null() ? 0 : r.integer(patch_id, where + ".patch");
-      if (patch < 0 || patch >= static_cast<int>(d.mechanism.patches.size()))
-        r.fail(where + ".patch", "is not a patch of this design");
+      if (!patch_id.is_null()) r.integer(patch_id, where + ".patch", 0, static_cast<long long>(d.mechanism.patches.size()) - 1);
       const std::string face = r.text(r.member(textures[i], where, "face"), where + ".face");
       if (face != "front" && face != "back") r.fail(where + ".face", "must be \"front\" or \"back\"");
       r.text(r.member(textures[i], where, "path"), where + ".path");
-      r.vec2(r.member(textures[i], where, "origin"), where + ".origin");
       const Vec2 size = r.vec2(r.member(textures[i], where, "size"), where + ".size");
       if (size.x() <= 0 || size.y() <= 0) r.fail(where + ".size", "must be positive");
+      const Vec2 corner = r.vec2(r.member(textures[i], where, "origin"), where + ".origin");
+      if ((corner + Vec2(size.x(), -size.y())).cwiseAbs().maxCoeff() > kMaxDesignCoordinateMm)
+        r.fail(where + ".size", "reaches past " + std::to_string(static_cast<int>(kMaxDesignCoordinateMm)) +
+                                    " mm from the page centre");
     }
     d.textures = textures;
   }
@@ -427,23 +476,92 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
   return d;
 }
 
-Design read_design(const std::string& path, Derived derived) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot read design file '" + path + "': no such file or not readable");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
+namespace {
+
+// What the parser would choke on or echo in full, refused before it runs:
+// nesting deep enough to overflow the stack when the tree is copied, and
+// numbers no double holds (or thousands of digits long).
+void check_design_text(const std::string& text, const std::string& origin) {
+  constexpr size_t kMaxNumberCharacters = 64;  // a double takes 24 at most
+  size_t line = 1, line_start = 0;
+  int depth = 0;
+  auto fail = [&](size_t i, const std::string& what) {
+    throw Error(origin + ": line " + std::to_string(line) + ", column " + std::to_string(i - line_start + 1) + ": " + what);
+  };
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '"') {  // skip the string: what it holds is no structure
+      for (++i; i < text.size() && text[i] != '"'; ++i)
+        if (text[i] == '\\') ++i;
+    } else if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxDesignNesting)
+        fail(i, "arrays and objects nest deeper than " + std::to_string(kMaxDesignNesting) +
+                    " levels; a design file nests far less (is this a design file?)");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      size_t end = i;
+      while (end < text.size() && std::strchr("0123456789+-.eE", text[end]) != nullptr && text[end] != '\0') ++end;
+      const std::string number = text.substr(i, end - i);
+      if (number.size() > kMaxNumberCharacters)
+        fail(i, "a number " + std::to_string(number.size()) + " characters long (" + number.substr(0, 12) +
+                    "...); at most " + std::to_string(kMaxNumberCharacters));
+      errno = 0;
+      const double value = std::strtod(number.c_str(), nullptr);
+      if (errno == ERANGE && std::abs(value) > 1.0)
+        fail(i, "the number " + number + " is beyond what a double holds (about 1.8e308)");
+      i = end - 1;
+    }
   }
-  return design_from_json(j, path, derived);
+}
+
+std::string too_large(const std::string& origin, std::uintmax_t bytes) {
+  return origin + ": " + std::to_string(bytes >> 20) + " MiB is larger than a design file may be (" +
+         std::to_string(kMaxDesignFileBytes >> 20) + " MiB)";
+}
+
+}  // namespace
+
+json parse_design_text(const std::string& text, const std::string& origin) {
+  if (text.size() > kMaxDesignFileBytes) throw Error(too_large(origin, text.size()));
+  check_design_text(text, origin);
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    // The parser's own words, without its exception's name, and short: it
+    // quotes what it last read, which may be a whole line.
+    std::string what = e.what();
+    const size_t tag = what.find("] ");
+    if (tag != std::string::npos) what = what.substr(tag + 2);
+    if (what.size() > 200) what = what.substr(0, 200) + "...";
+    throw Error(origin + ": not valid JSON (" + what + ")");
+  }
+}
+
+Design read_design(const std::string& path, Derived derived) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error("'" + path + "' is a folder, not a design file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read design file '" + path + "': " + std::strerror(errno));
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > kMaxDesignFileBytes) throw Error(too_large(path, size));
+  // Read at most one chunk past the limit, whatever the file (a pipe, /dev/zero).
+  std::string text;
+  char chunk[1 << 16];
+  while (in && text.size() <= kMaxDesignFileBytes) {
+    in.read(chunk, sizeof chunk);
+    text.append(chunk, static_cast<size_t>(in.gcount()));
+  }
+  if (in.bad()) throw Error("cannot read design file '" + path + "': " + std::strerror(errno));
+  return design_from_json(parse_design_text(text, path), path, derived);
 }
 
 void write_design(const Design& design, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw Error("cannot write design file '" + path + "'");
-  out << to_json(design).dump(1) << "\n";
-  if (!out) throw Error("writing design file '" + path + "' failed (disk full?)");
+  write_output_file(path, "design file", to_json(design).dump(1) + "\n");
 }
 
 }  // namespace popup

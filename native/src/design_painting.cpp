@@ -5,6 +5,7 @@
 
 #include "popup/design_file.h"
 #include "popup/error.h"
+#include "popup/output_file.h"
 
 namespace popup {
 
@@ -32,6 +33,7 @@ nlohmann::json texture_entry(const FaceTexture& f, const std::string& path) {
 
 PaintedDesign paint_design_file(const std::string& design_path, const std::string& out_path,
                                 const PaintOptions& options) {
+  check_output_path(out_path, "design file");
   Design design = read_design(design_path);
   if (!design.source || !design.target)
     throw Error(design_path + ": the design has no pictures to paint from (popup-book solve makes one)");
@@ -43,10 +45,14 @@ PaintedDesign paint_design_file(const std::string& design_path, const std::strin
   const std::filesystem::path out = std::filesystem::absolute(out_path);
   const std::string folder_name = out.stem().string() + "_textures";
   const std::filesystem::path folder = out.parent_path() / folder_name;
-  std::filesystem::create_directories(folder);
+  // The one folder paint makes: its own, beside the design it writes.
+  std::error_code ec;
+  std::filesystem::create_directory(folder, ec);
+  if (ec) throw Error("cannot make the texture folder '" + folder.string() + "': " + ec.message());
   auto write = [&](const FaceTexture& f, const std::string& name) {
-    if (!cv::imwrite((folder / name).string(), f.image))
-      throw Error("cannot write texture '" + (folder / name).string() + "'");
+    std::vector<unsigned char> png;
+    if (!cv::imencode(".png", f.image, png)) throw Error("cannot encode the texture '" + name + "' as PNG");
+    write_output_file((folder / name).string(), "texture", std::string(png.begin(), png.end()));
     design.textures.push_back(texture_entry(f, folder_name + "/" + name));
   };
   design.textures = nlohmann::json::array();

@@ -224,6 +224,11 @@ Pattern analyse_picture(const cv::Mat& decoded, const std::string& path, const P
     throw Error(message.str());
   }
 
+  if (static_cast<long long>(decoded.cols) * decoded.rows < options.min_shape_pixels)
+    throw Error(quoted(path) + " is " + std::to_string(decoded.cols) + " x " + std::to_string(decoded.rows) +
+                " pixels: too small for a shape (at least " + std::to_string(options.min_shape_pixels) +
+                " pixels are needed)");
+
   Pattern pattern;
   pattern.path = path;
   bool has_alpha = false;
@@ -264,8 +269,11 @@ Pattern analyse_picture(const cv::Mat& decoded, const std::string& path, const P
     const bool absent = pattern.analysis_scale == 1.0 ||
                         cv::countNonZero(shape_mask(pattern.image, pattern.shape_source,
                                                     pattern.background_bgr, options)) == 0;
+    if (absent && pattern.shape_source == ShapeSource::Alpha)
+      throw Error(quoted(path) + " has no shape: every pixel is transparent");
     if (absent)
-      throw Error(quoted(path) + " has no shape: every pixel is transparent (or background)");
+      throw Error(quoted(path) + " has no shape: it has no transparency and every pixel is the colour of its border; "
+                                 "save the shape on a transparent or contrasting background");
   }
   if (cv::countNonZero(pattern.mask) > 0)
     pattern.dropped_components = keep_largest_component(pattern.mask, options.min_shape_pixels);
@@ -382,12 +390,21 @@ Eigen::Vector4d Pattern::colour_at(const Vec2& page_mm) const {
   return {sum[0] / sum[3], sum[1] / sum[3], sum[2] / sum[3], sum[3]};
 }
 
+void check_page_size(double width_mm, double height_mm) {
+  // Within a book's sizes: a larger page makes the energy's rasters (and the
+  // time before the search) grow without bound, a smaller one fits no mechanism.
+  if (!(width_mm >= kMinPageMm && width_mm <= kMaxPageMm && height_mm >= kMinPageMm && height_mm <= kMaxPageMm)) {
+    std::ostringstream message;
+    message << "the page must be " << kMinPageMm << " to " << kMaxPageMm << " mm on each side, not " << width_mm
+            << " x " << mm(height_mm);
+    throw Error(message.str());
+  }
+}
+
 void place_on_page(Pattern& source, Pattern& target, const PageOptions& page) {
   std::ostringstream size;
   size << page.width_mm << " x " << mm(page.height_mm);
-  if (!(page.width_mm > 0.0 && page.height_mm > 0.0) || !std::isfinite(page.width_mm) ||
-      !std::isfinite(page.height_mm))
-    throw Error("the page must have a positive width and height (got " + size.str() + ")");
+  check_page_size(page.width_mm, page.height_mm);
   if (!(page.margin_mm >= 0.0) || !std::isfinite(page.margin_mm))
     throw Error("the page margin must not be negative (got " + mm(page.margin_mm) + ")");
   const double room_x = page.width_mm - 2.0 * page.margin_mm;

@@ -80,7 +80,7 @@ TEST(DesignFile, BadFilesAreRefusedSayingWhere) {
   expect_refused(j, "missing \"page\"");
   j = good;
   j["page"]["width"] = -3;
-  expect_refused(j, "page: width and height must be positive");
+  expect_refused(j, "page.width: must be from 50 to 1000 mm, not -3");
   j = good;
   j.erase("linkage_tree");
   expect_refused(j, "missing \"linkage_tree\"");
@@ -125,13 +125,104 @@ TEST(DesignFile, BadFilesAreRefusedSayingWhere) {
   expect_refused(j, "options.ground_collision: expected true or false");
   j = good;
   j["textures"] = json::array({{{"patch", 99}, {"face", "front"}, {"path", "t.png"}, {"origin", {0, 0}}, {"size", {1, 1}}}});
-  expect_refused(j, "textures[0].patch: is not a patch of this design");
+  expect_refused(j, "textures[0].patch: must be from 0 to 11, not 99");
   j["textures"][0]["patch"] = 1;
   j["textures"][0]["face"] = "side";
   expect_refused(j, "textures[0].face");
   j = good;
   j["patterns"] = {{"source", {{"path", "a.png"}, {"bounds", {1, 0, 0, 1}}}}};
   expect_refused(j, "patterns.source.bounds: needs xmin < xmax");
+}
+
+// Every number is held to the range the model honours: nothing wraps, nothing
+// lies kilometres away, the tree is no larger than solve makes.
+TEST(DesignFile, NumbersOutsideTheModelsRangesAreRefused) {
+  const json good = simulated("sm_on_pm");
+  json j = good;
+  j["linkage_tree"]["nodes"][1]["parent"] = 4294967296LL;  // 2^32: read as 32 bits it was 0
+  expect_refused(j, "linkage_tree.nodes[1].parent: must be from 0 to 0, not 4294967296");
+  j = good;
+  j["linkage_tree"]["nodes"][1]["host_patch"] = 4294967298LL;  // 2^32 + 2 was 2
+  expect_refused(j, "linkage_tree.nodes[1].host_patch: must be from 1 to 4, not 4294967298");
+  j = good;
+  j["linkage_tree"]["nodes"][1]["host_patch"] = 18446744073709551615ULL;
+  expect_refused(j, "host_patch: must be from 1 to 4, not 18446744073709551615");
+  j = good;
+  j["version"] = 4294967297LL;  // 2^32 + 1 was 1
+  expect_refused(j, "version: is 4294967297; this popup-book reads version 1");
+  for (double side : {1e300, 1e-300, 1.0}) {
+    j = good;
+    j["page"]["height"] = side;
+    expect_refused(j, "page.height: must be from 50 to 1000 mm");
+  }
+  j = good;
+  j["slits"][0]["line"][1][0] = j["slits"][0]["line"][1][0].get<double>() + 1000.0;
+  expect_refused(j, "slits[0].line[1]: does not match the linkage tree");
+  j = good;
+  j["linkage_tree"]["nodes"][0]["parameters"][4] = 1e9;
+  expect_refused(j, "linkage_tree.nodes[0].parameters[4]: must be from -2000 to 2000 (mm or degrees), not 1e+09");
+  j = good;
+  j["linkage_tree"]["pull_tab"]["width"] = 0;
+  expect_refused(j, "linkage_tree.pull_tab.width: must be from 1 to 1000 mm");
+  j = good;
+  j["motion"]["t"][1] = 7.0;
+  expect_refused(j, "motion.t[1]: must be from 0 to 1, not 7");
+  j = good;
+  j["textures"] = json::array({{{"patch", 1}, {"face", "front"}, {"path", "t.png"}, {"origin", {0, 0}}, {"size", {1e9, 1}}}});
+  expect_refused(j, "textures[0].size[0]: must be from -2000 to 2000");
+  j["textures"][0]["size"] = {1500, 10};
+  j["textures"][0]["origin"] = {1000, 0};
+  expect_refused(j, "textures[0].size: reaches past 2000 mm from the page centre");
+
+  // A tree larger than solve designs: 69 nodes, where 17 is the most.
+  j = good;
+  json& nodes = j["linkage_tree"]["nodes"];
+  while (nodes.size() < 69) {
+    json ep = {{"id", nodes.size()}, {"type", "EP"}, {"parent", 0}, {"linkage", "extended"}, {"host_patch", 1},
+               {"parameters", {0, 0, 10, 0, 0, 10}}};
+    nodes.push_back(ep);
+  }
+  expect_refused(j, "linkage_tree.nodes: holds 69 nodes; a design has at most 17 (5 mechanisms and 12 extended patches)");
+  nodes.erase(nodes.begin() + 15, nodes.end());  // 2 mechanisms and 13 extended patches
+  expect_refused(j, "linkage_tree.nodes: holds 2 mechanisms and 13 extended patches; at most 5 and 12");
+}
+
+// The text is checked before it is parsed: what would overflow the stack or
+// be echoed in full is refused with its line and column.
+TEST(DesignFile, HostileTextIsRefusedBeforeParsing) {
+  auto refusal = [](const std::string& text) {
+    return testing::error_message([&] { parse_design_text(text, "hostile.json"); });
+  };
+  // Nested 100,000 deep: copying such a tree recursed until the stack ran out.
+  EXPECT_EQ(refusal("{\"a\":\n" + std::string(100000, '[') + std::string(100000, ']') + "}"),
+            "hostile.json: line 2, column 64: arrays and objects nest deeper than 64 levels; a design file nests "
+            "far less (is this a design file?)");
+  // Brackets inside strings are no nesting.
+  EXPECT_NO_THROW(parse_design_text("{\"a\": \"" + std::string(1000, '[') + "\\\"\"}", "strings.json"));
+  EXPECT_EQ(refusal("{\"page\": {\"width\": 1e400}}"),
+            "hostile.json: line 1, column 20: the number 1e400 is beyond what a double holds (about 1.8e308)");
+  EXPECT_EQ(refusal("[-1e309]"), "hostile.json: line 1, column 2: the number -1e309 is beyond what a double holds (about 1.8e308)");
+  EXPECT_NO_THROW(parse_design_text("[1e-400]", "underflow.json"));  // becomes 0: harmless
+  const std::string message = refusal("[" + std::string(100000, '7') + "]");
+  EXPECT_EQ(message, "hostile.json: line 1, column 2: a number 100000 characters long (777777777777...); at most 64");
+  // The parser's own message, short, without its exception's name.
+  const std::string broken = refusal("{\"a\": tru" + std::string(5000, 'e') + "}");
+  EXPECT_EQ(broken.rfind("hostile.json: not valid JSON (parse error at line 1", 0), 0u) << broken;
+  EXPECT_LT(broken.size(), 300u);
+  EXPECT_EQ(broken.find("json.exception"), std::string::npos);
+}
+
+TEST(DesignFile, ReadingRefusesFoldersAndOversizedFiles) {
+  EXPECT_EQ(testing::error_message([] { read_design(::testing::TempDir()); }),
+            "'" + ::testing::TempDir() + "' is a folder, not a design file");
+  EXPECT_EQ(testing::error_message([] { read_design("/no/such/design.json"); }),
+            "cannot read design file '/no/such/design.json': No such file or directory");
+  const std::string huge = testing::temp_path("huge.json");
+  std::ofstream(huge) << "{}";
+  std::filesystem::resize_file(huge, kMaxDesignFileBytes + 1);  // sparse: no disk spent
+  EXPECT_EQ(testing::error_message([&] { read_design(huge); }),
+            huge + ": 256 MiB is larger than a design file may be (256 MiB)");
+  std::filesystem::remove(huge);
 }
 
 TEST(DesignFile, InvalidParametersAreRefusedThroughTheTree) {

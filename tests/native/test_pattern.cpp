@@ -360,8 +360,18 @@ TEST_F(PatternTest, PlacementRefusesBadPages) {
   PageOptions page;
   page.width_mm = 0.0;
   EXPECT_THROW(place_on_page(a, b, page), Error);
-  EXPECT_NE(error_message([&] { place_on_page(a, b, page); }).find("positive width and height"),
-            std::string::npos);
+  EXPECT_EQ(error_message([&] { place_on_page(a, b, page); }),
+            "the page must be 50 to 1000 mm on each side, not 0 x 210 mm");
+  // A page past a book's size would make every raster before the search grow without bound.
+  page.width_mm = 100000.0;
+  EXPECT_EQ(error_message([&] { place_on_page(a, b, page); }),
+            "the page must be 50 to 1000 mm on each side, not 100000 x 210 mm");
+  page.width_mm = std::nan("");
+  EXPECT_THROW(place_on_page(a, b, page), Error);
+  page.width_mm = 50.0;
+  page.height_mm = 1000.0;
+  page.margin_mm = 5.0;
+  EXPECT_NO_THROW(place_on_page(a, b, page));
 
   page = PageOptions{};
   page.margin_mm = -1.0;

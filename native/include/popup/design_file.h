@@ -17,6 +17,13 @@
 //   outlines [{patch, polygon}]      replacing the tree's outline of a patch
 //   refinement {before, after, cropped_patches, removed_mm2}      (once refined)
 //
+// Every number read is checked against the range the model honours (the
+// page 50..1000 mm a side, coordinates within kMaxDesignCoordinateMm of the
+// page centre, whole numbers within their kind's range, the tree no larger
+// than solve designs), and the text itself before it is parsed (its size, its
+// nesting, its numbers), so that a hostile file is refused with its place
+// named rather than crashing or exhausting memory.
+//
 // The linkage tree is the source of truth: reading rebuilds the patches,
 // hinges and slits from it, replaces the outlines the file gives
 // (patch_outline.h: refinement, hand edits) and refuses a file whose stored
@@ -24,6 +31,7 @@
 // recomputes them).
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 
@@ -33,8 +41,17 @@
 #include "popup/mechanism.h"
 #include "popup/motion.h"
 #include "popup/patch_outline.h"
+#include "popup/pattern.h"
 
 namespace popup {
+
+// Larger design files are refused unread.
+constexpr std::size_t kMaxDesignFileBytes = std::size_t{256} << 20;
+// Arrays and objects nested deeper are refused (a design nests 7 deep).
+constexpr int kMaxDesignNesting = 64;
+// No coordinate, length or angle (degrees) of a design lies further out: twice
+// the largest page.
+constexpr double kMaxDesignCoordinateMm = 2.0 * kMaxPageMm;
 
 struct PatternReference {
   std::string path;
@@ -79,6 +96,11 @@ enum class Derived {
   Verify,    // check them against the linkage tree and keep the motion
   Recompute  // ignore them: the caller rebuilds them (popup-book simulate)
 };
+
+// Parses design text, refusing (popup::Error naming `origin`, line and
+// column) what is not JSON, is nested deeper than kMaxDesignNesting or holds
+// a number no double can hold.
+nlohmann::json parse_design_text(const std::string& text, const std::string& origin = "design");
 
 // `origin` names the source in messages (a file name).
 Design design_from_json(const nlohmann::json& json, const std::string& origin = "design",

@@ -36,6 +36,11 @@
 
 namespace popup {
 
+// The largest tree: what solve designs (SolveOptions' ranges) and what a
+// design file may hold. The pull-tab is not a node.
+constexpr int kMaxTreeMechanisms = 5;
+constexpr int kMaxTreeExtendedPatches = 12;
+
 enum class NodeType { PM, VM, SM, EP };
 enum class LinkageKind { Root, Opposite, Inner, Supplemental, Slide, Extended };
 

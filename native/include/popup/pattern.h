@@ -87,6 +87,13 @@ Pattern load_pattern(const std::string& path, const PatternOptions& options = {}
 // imread gives), `name` standing for its path in the messages.
 Pattern analyse_picture(const cv::Mat& picture, const std::string& name, const PatternOptions& options = {});
 
+// A book's page, each side in millimetres: what place_on_page and the design
+// file accept.
+constexpr double kMinPageMm = 50.0;
+constexpr double kMaxPageMm = 1000.0;
+// Throws popup::Error unless both sides lie in kMinPageMm..kMaxPageMm.
+void check_page_size(double width_mm, double height_mm);
+
 struct PageOptions {
   double width_mm = 210.0;
   double height_mm = 210.0;
