@@ -146,7 +146,7 @@ BAD = {
     "dpi abc": (["{design}", "-o", "{out}", "--dpi", "abc"], 2, "not 'abc'"),
     "unknown option": (["{design}", "-o", "{out}", "--scale", "2"], 2, "unknown option '--scale'"),
     "missing design": (["{missing}", "-o", "{out}"], 1, "cannot read design file"),
-    "unwritable pdf": (["{design}", "-o", "{nowhere}"], 1, "cannot write PDF"),
+    "unwritable pdf": (["{design}", "-o", "{nowhere}"], 1, "does not exist (create it first)"),
 }
 
 

@@ -297,7 +297,7 @@ def test_missing_file_is_refused(cli, tmp_path):
     proc = run_cli(cli, "check", path)
     assert proc.returncode == 1
     assert proc.stderr.startswith("popup-book: ") and str(path) in proc.stderr
-    assert "no such file" in proc.stderr
+    assert "No such file or directory" in proc.stderr
 
 
 def test_not_json_is_refused(cli, tmp_path):
