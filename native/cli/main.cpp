@@ -362,9 +362,9 @@ void on_interrupt(int signal_number) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+// The whole command line but for the signal handlers: main, and the test
+// runner that forks it for each of many command lines (tests/tools).
+int popup_book_main(int argc, char** argv) {
   try {
     if (argc < 2) throw UsageError{"no command given"};
     const std::string command = argv[1];
@@ -395,3 +395,11 @@ int main(int argc, char** argv) {
     return 3;
   }
 }
+
+#ifndef POPUP_CLI_WITHOUT_MAIN
+int main(int argc, char** argv) {
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  return popup_book_main(argc, argv);
+}
+#endif

@@ -537,6 +537,8 @@ json parse_design_text(const std::string& text, const std::string& origin) {
     const size_t tag = what.find("] ");
     if (tag != std::string::npos) what = what.substr(tag + 2);
     if (what.size() > 200) what = what.substr(0, 200) + "...";
+    for (char& c : what)  // it quotes raw bytes: keep the message printable text
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
     throw Error(origin + ": not valid JSON (" + what + ")");
   }
 }
