@@ -191,7 +191,7 @@ def save_relative(blend, root, base):
     """Saves with every path in it relative to `base`, the folder the .blend
     ends up in (it is written in the staging folder), so the folder can move."""
     def relative(path):
-        return "//" + os.path.relpath(bpy.path.abspath(path), base) if path else path
+        return "//" + os.path.relpath(path, base) if path and not path.startswith("//") else path
 
     bpy.ops.wm.save_as_mainfile(filepath=blend, compress=True)
     settings = bpy.context.scene.popup
