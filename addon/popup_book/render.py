@@ -106,7 +106,10 @@ def render_preview(scene, root, native, path, engine="CYCLES", resolution=(640, 
         raise OSError("the folder for the preview, '%s', does not exist" % folder)
     configure(scene, engine, resolution, samples)
     frame_camera(scene, root, native)
-    scene.render.filepath = path
+    # Rendered beside the target and renamed over it once complete, so that a
+    # cancelled or failed render leaves the previous preview as it was.
+    partial = os.path.join(folder, ".%s.%d.partial.mp4" % (os.path.basename(path), os.getpid()))
+    scene.render.filepath = partial
     total = scene.frame_end - scene.frame_start + 1
     done = []
 
@@ -123,10 +126,17 @@ def render_preview(scene, root, native, path, engine="CYCLES", resolution=(640, 
         wm.progress_begin(0, total)
     try:
         bpy.ops.render.render(animation=True, scene=scene.name)
+        if not os.path.isfile(partial):
+            raise RuntimeError("rendering finished but '%s' was not written (is FFmpeg support built in?)" % path)
+        if len(done) < total:
+            raise RuntimeError("rendering stopped after %d of %d frames; the previous preview is kept" %
+                               (len(done), total))
+        os.replace(partial, path)
     finally:
+        scene.render.filepath = path
+        if os.path.exists(partial):
+            os.remove(partial)
         bpy.app.handlers.render_post.remove(after_frame)
         if wm is not None:
             wm.progress_end()
-    if not os.path.isfile(path):
-        raise RuntimeError("rendering finished but '%s' was not written (is FFmpeg support built in?)" % path)
     return path
