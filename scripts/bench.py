@@ -6,10 +6,16 @@ usage: bench.py POPUP_BOOK_BINARY OUT_DIR [--paper-limit S] [--cases a,b] [--pre
 """
 import argparse
 import json
+import os
 import pathlib
+import struct
 import subprocess
 import sys
+import tempfile
 import time
+import zlib
+
+import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PICTURES = ROOT / "blend_samples" / "pictures"
@@ -20,8 +26,47 @@ CASES = [
     ("car-robot", "car", "robot", "picture"),
     ("egg-chick", "egg", "chick", "picture"),
     ("caterpillar-butterfly", "caterpillar", "butterfly", "picture"),
+    # A picture of 12000 x 12000 pixels (car.png enlarged): memory and time
+    # before the search (decoding, analysis, the page) with the search cut at 10 s.
+    ("car12000-robot", "car@12000", "robot", "large"),
 ]
-TARGET_SECONDS = {"simple": 10.0, "picture": 60.0}
+TARGET_SECONDS = {"simple": 10.0, "picture": 60.0, "large": 30.0}
+LARGE_TIME_LIMIT = 10
+
+
+def picture(name, out_dir):
+    """A benchmark picture; NAME@SIDE is NAME enlarged to SIDE pixels a side
+    (nearest neighbour), made once into OUT_DIR."""
+    if "@" not in name:
+        return PICTURES / f"{name}.png"
+    base, side = name.split("@")
+    path = out_dir / f"{base}_{side}.png"
+    if not path.exists():
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from make_pictures import read_png
+        small = read_png(str(PICTURES / f"{base}.png"))
+        side = int(side)
+        rows = np.arange(side) * small.shape[0] // side
+        cols = np.arange(side) * small.shape[1] // side
+        pack = zlib.compressobj(1)
+        data = bytearray()
+        for r in rows:  # row by row: the whole picture would take gigabytes
+            data += pack.compress(b"\0" + small[r, cols].tobytes())
+        data += pack.flush()
+        chunk = lambda tag, body: struct.pack(">I", len(body)) + tag + body + struct.pack(">I", zlib.crc32(tag + body))
+        path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", side, side, 8, 6, 0, 0, 0)) +
+                         chunk(b"IDAT", bytes(data)) + chunk(b"IEND", b""))
+    return path
+
+
+def run_measured(cmd):
+    """Runs `cmd`; returns its exit code, stderr and peak resident memory (MB)."""
+    with tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, text=True)
+        _, status, usage = os.wait4(proc.pid, 0)  # the child's own rusage, not all children's
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        err.seek(0)
+        return proc.returncode, err.read(), usage.ru_maxrss / 1024.0
 
 
 def counts(tree):
@@ -34,16 +79,18 @@ def counts(tree):
 def run_case(binary, out_dir, name, source, target, preset, paper_limit):
     out = out_dir / f"{name}.{preset}.json"
     out.unlink(missing_ok=True)
-    cmd = [binary, "solve", str(PICTURES / f"{source}.png"), str(PICTURES / f"{target}.png"), "-o", str(out),
+    cmd = [binary, "solve", str(picture(source, out_dir)), str(picture(target, out_dir)), "-o", str(out),
            "--preset", preset, "--seed", "1"]
-    if preset == "paper":
+    if name.startswith("car12000"):
+        cmd += ["--time-limit", str(LARGE_TIME_LIMIT)]
+    elif preset == "paper":
         cmd += ["--time-limit", str(paper_limit)]
     start = time.monotonic()
-    solved = subprocess.run(cmd, capture_output=True, text=True)
+    code, stderr, peak_mb = run_measured(cmd)
     wall = time.monotonic() - start
-    row = {"case": name, "preset": preset, "wall_s": wall, "exit": solved.returncode}
+    row = {"case": name, "preset": preset, "wall_s": wall, "peak_mb": peak_mb, "exit": code}
     if not out.exists():
-        row["error"] = (solved.stderr.strip().splitlines() or ["no output"])[-1]
+        row["error"] = (stderr.strip().splitlines() or ["no output"])[-1]
         return row
     design = json.loads(out.read_text())
     check = subprocess.run([binary, "check", str(out)], capture_output=True, text=True)
@@ -62,12 +109,12 @@ def run_case(binary, out_dir, name, source, target, preset, paper_limit):
 
 
 def table(rows):
-    head = f"{'case':<22} {'preset':<6} {'wall s':>7} {'evals':>7} {'ev/s':>6} {'E':>7} {'Ec':>7} {'Ea':>7} {'Ef':>7} " \
+    head = f"{'case':<22} {'preset':<6} {'wall s':>7} {'peak MB':>7} {'evals':>7} {'ev/s':>6} {'E':>7} {'Ec':>7} {'Ea':>7} {'Ef':>7} " \
            f"{'PM':>2} {'VM':>2} {'SM':>2} {'EP':>2} {'free':>4} {'check':>5}  note"
     lines = [head, "-" * len(head)]
     for r in rows:
         if "error" in r:
-            lines.append(f"{r['case']:<22} {r['preset']:<6} {r['wall_s']:7.1f}  error: {r['error']}")
+            lines.append(f"{r['case']:<22} {r['preset']:<6} {r['wall_s']:7.1f} {r['peak_mb']:7.0f}  error: {r['error']}")
             continue
         m = r["mechanisms"]
         notes = []
@@ -77,7 +124,7 @@ def table(rows):
         if r["preset"] == "fast" and r["wall_s"] > TARGET_SECONDS[kind]:
             notes.append(f"over the {TARGET_SECONDS[kind]:.0f} s target")
         lines.append(
-            f"{r['case']:<22} {r['preset']:<6} {r['wall_s']:7.1f} {r['evaluations']:7d} {r['evaluations_per_s']:6.0f} "
+            f"{r['case']:<22} {r['preset']:<6} {r['wall_s']:7.1f} {r['peak_mb']:7.0f} {r['evaluations']:7d} {r['evaluations_per_s']:6.0f} "
             f"{r['E']:7.4f} {r['Ec']:7.4f} {r['Ea']:7.4f} {r['Ef']:7.4f} {m['PM']:2d} {m['VM']:2d} {m['SM']:2d} {m['EP']:2d} "
             f"{'yes' if r['collision_free'] else 'no':>4} {r['check']:>5}  {', '.join(notes)}")
     return "\n".join(lines)
