@@ -62,7 +62,7 @@ class Canvas {
 class PdfCanvas : public Canvas {
  public:
   PdfCanvas(const std::string& path, double width_mm, double height_mm) : path_(path), file_(path, "PDF") {
-    surface_ = cairo_pdf_surface_create_for_stream(write_to_file, &file_, width_mm * kPointsPerMm,
+    surface_ = cairo_pdf_surface_create_for_stream(write_to_file, this, width_mm * kPointsPerMm,
                                                    height_mm * kPointsPerMm);
     cr_ = cairo_create(surface_);
     check();
@@ -141,19 +141,23 @@ class PdfCanvas : public Canvas {
 
  private:
   void check() const {
+    if (!write_error_.empty()) throw Error(write_error_);
     if (cairo_surface_status(surface_) != CAIRO_STATUS_SUCCESS || cairo_status(cr_) != CAIRO_STATUS_SUCCESS)
       throw Error("cannot write PDF '" + path_ + "': " + cairo_status_to_string(cairo_surface_status(surface_)));
   }
-  static cairo_status_t write_to_file(void* file, const unsigned char* data, unsigned int length) {
+  static cairo_status_t write_to_file(void* canvas, const unsigned char* data, unsigned int length) {
+    PdfCanvas& self = *static_cast<PdfCanvas*>(canvas);
     try {
-      static_cast<OutputFile*>(file)->write(data, length);
+      self.file_.write(data, length);
       return CAIRO_STATUS_SUCCESS;
-    } catch (const Error&) {
+    } catch (const Error& e) {
+      self.write_error_ = e.what();  // the system's reason, which cairo's status cannot carry
       return CAIRO_STATUS_WRITE_ERROR;
     }
   }
   std::string path_;
   OutputFile file_;  // the PDF goes in place only once finished
+  std::string write_error_;
   cairo_surface_t* surface_ = nullptr;
   cairo_t* cr_ = nullptr;
 };

@@ -563,7 +563,13 @@ Design read_design(const std::string& path, Derived derived) {
 }
 
 void write_design(const Design& design, const std::string& path) {
-  write_output_file(path, "design file", to_json(design).dump(1) + "\n");
+  const std::string text = to_json(design).dump(1) + "\n";
+  // Never a file that reading refuses.
+  if (text.size() > kMaxDesignFileBytes)
+    throw Error("cannot write the design file '" + path + "': it would be " + std::to_string(text.size() >> 20) +
+                " MiB, more than a design file may be (" + std::to_string(kMaxDesignFileBytes >> 20) +
+                " MiB); sample the motion less finely");
+  write_output_file(path, "design file", text);
 }
 
 }  // namespace popup
