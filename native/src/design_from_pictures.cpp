@@ -1,5 +1,7 @@
 #include "popup/design_from_pictures.h"
 
+#include <chrono>
+
 #include "popup/error.h"
 
 namespace popup {
@@ -7,10 +9,25 @@ namespace popup {
 Design design_from_pictures(const std::string& source_path, const std::string& target_path,
                             const DesignOptions& options, const ProgressCallback& progress) {
   options.solve.validate();
+  check_page_size(options.page.width_mm, options.page.height_mm);  // before the pictures are read
+  // Reading the pictures counts against the time limit and may be cancelled.
+  const auto start = std::chrono::steady_clock::now();
+  SolveOptions search = options.solve;
+  const auto before_search = [&] {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (progress && !progress(Progress{0.0, kInvalidEnergy, 0, seconds}))
+      throw Error("cancelled while reading the pictures, before the search had a design");
+    if (options.solve.time_limit_s > 0 && seconds >= options.solve.time_limit_s)
+      throw Error("the time limit of " + std::to_string(options.solve.time_limit_s) + " s ran out while reading the "
+                  "pictures: allow more time or use smaller pictures");
+    if (options.solve.time_limit_s > 0) search.time_limit_s = options.solve.time_limit_s - seconds;
+  };
   Pattern source = load_pattern(source_path);
+  before_search();
   Pattern target = load_pattern(target_path);
   place_on_page(source, target, options.page);
-  const SolveResult result = solve(source, target, options.solve, progress);
+  before_search();
+  const SolveResult result = solve(source, target, search, progress);
   if (result.solutions.empty())
     throw Error("no valid design found for these pictures; try more mechanisms or extended patches");
 

@@ -67,7 +67,7 @@ cv::Mat to_bgra8(const cv::Mat& decoded, const std::string& path, bool& has_alph
       cv::cvtColor(eight_bit, bgra, cv::COLOR_BGR2BGRA);
       break;
     case 4:
-      bgra = eight_bit.clone();
+      bgra = eight_bit;  // no copy: a picture of 16384^2 pixels is a gigabyte
       has_alpha = true;
       break;
     default:

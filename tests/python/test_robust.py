@@ -193,3 +193,20 @@ def test_tiny_and_featureless_pictures_are_refused_for_what_they_are(cli, tmp_pa
     done = run_cli(cli, "solve", plain, ROBOT, "-o", tmp_path / "x.json")
     assert done.returncode == 1
     assert "plain.png' has no shape: it has no transparency and every pixel is the colour of its border" in done.stderr
+
+
+# --- the stages before the search: cancellation and the time limit ----------------
+
+def test_reading_the_pictures_can_be_cancelled_and_counts_against_the_time_limit(native):
+    calls = []
+
+    def cancel_at_once(fraction, best):
+        calls.append(fraction)
+        return False
+
+    with pytest.raises(native.PopupError, match="cancelled while reading the pictures"):
+        native.solve(str(CAR), str(ROBOT), progress=cancel_at_once)
+    assert calls == [0.0]  # asked once the source was read, before the search began
+    # A limit shorter than the reading itself: refused, saying why, rather than searching past it.
+    with pytest.raises(native.PopupError, match="ran out while reading the pictures"):
+        native.solve(str(CAR), str(ROBOT), time_limit=1e-6)

@@ -84,7 +84,8 @@ struct Pattern {
 // background, no shape, a shape too small.
 Pattern load_pattern(const std::string& path, const PatternOptions& options = {});
 // The same for a picture already decoded (any depth and channel count
-// imread gives), `name` standing for its path in the messages.
+// imread gives), `name` standing for its path in the messages. An 8-bit BGRA
+// picture is not copied: the pattern's image shares its pixels.
 Pattern analyse_picture(const cv::Mat& picture, const std::string& name, const PatternOptions& options = {});
 
 // A book's page, each side in millimetres: what place_on_page and the design
