@@ -125,7 +125,6 @@ class OutputFolder:
             if name.startswith(STAGING_PREFIX):
                 shutil.rmtree(os.path.join(self.path, name), ignore_errors=True)
         self.staging = tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=self.path)
-        self.committed = False
 
     def previous_set(self):
         return [name for name in OUTPUTS if os.path.exists(os.path.join(self.path, name))]
@@ -144,7 +143,6 @@ class OutputFolder:
             if os.path.isdir(target) and not os.path.islink(target):
                 os.rename(target, os.path.join(old, name))  # a folder cannot be renamed over
             os.replace(os.path.join(self.staging, name), target)
-        self.committed = True
 
     def discard(self):
         shutil.rmtree(self.staging, ignore_errors=True)

@@ -277,7 +277,6 @@ int solve_command(int argc, char** argv) {
   options.ground_collision = args.flags.count("--no-ground-collision") == 0;
   request.refine = args.flags.count("--no-refine") == 0;
   if (!flag("--page-size").empty()) page_size(flag("--page-size"), request.page.width_mm, request.page.height_mm);
-  popup::check_page_size(request.page.width_mm, request.page.height_mm);  // before the pictures are read
 
   // Progress: a line redrawn on a terminal, a line every few seconds otherwise.
   const bool terminal = isatty(STDERR_FILENO);

@@ -6,7 +6,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <sstream>
 
 #include "popup/error.h"
@@ -135,7 +134,7 @@ LinkageTree read_tree(const Reader& r, const json& j) {
       node.reverse = n["reverse"].get<bool>();
     }
     const json& params = r.array(r.member(n, where, "parameters"), where + ".parameters");
-    if (params.size() > 16) r.fail(where + ".parameters", "holds " + std::to_string(params.size()) + " numbers; a node has at most 13");
+    if (params.size() > 13) r.fail(where + ".parameters", "holds " + std::to_string(params.size()) + " numbers; a node has at most 13");
     for (size_t k = 0; k < params.size(); ++k) node.parameters.push_back(r.coordinate(params[k], at(where + ".parameters", k)));
     tree.nodes.push_back(std::move(node));
   }
