@@ -14,7 +14,6 @@ import random
 import re
 import subprocess
 
-import pytest
 
 from conftest import ROOT, load
 
