@@ -14,7 +14,6 @@ import random
 import re
 import subprocess
 
-
 from conftest import ROOT, load
 
 SEED = 13
