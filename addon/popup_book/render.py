@@ -130,8 +130,12 @@ def check_output(path):
 
 def render_animation(scene, path, log=print):
     """Renders the scene's frame range (its step) to the MP4 at `path`,
-    logging each frame as "popup: rendered frame F (k/n)"."""
-    scene.render.filepath = path
+    logging each frame as "popup: rendered frame F (k/n)". The video is
+    rendered beside `path` and renamed over it once complete, so that a
+    cancelled or failed render leaves the previous preview as it was."""
+    folder = os.path.dirname(os.path.abspath(path))
+    partial = os.path.join(folder, ".%s.%d.partial.mp4" % (os.path.basename(path), os.getpid()))
+    scene.render.filepath = partial
     total = len(range(scene.frame_start, scene.frame_end + 1, scene.frame_step))
     done = []
 
@@ -142,10 +146,17 @@ def render_animation(scene, path, log=print):
     bpy.app.handlers.render_post.append(after_frame)
     try:
         bpy.ops.render.render(animation=True, scene=scene.name)
+        if not os.path.isfile(partial):
+            raise RuntimeError("rendering finished but '%s' was not written (is FFmpeg support built in?)" % path)
+        if len(done) < total:
+            raise RuntimeError("rendering stopped after %d of %d frames; the previous preview is kept" %
+                               (len(done), total))
+        os.replace(partial, path)
     finally:
+        scene.render.filepath = path
+        if os.path.exists(partial):
+            os.remove(partial)
         bpy.app.handlers.render_post.remove(after_frame)
-    if not os.path.isfile(path):
-        raise RuntimeError("rendering finished but '%s' was not written (is FFmpeg support built in?)" % path)
     return path
 
 

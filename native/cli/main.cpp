@@ -18,11 +18,15 @@
 #include "popup/error.h"
 #include "popup/invariants.h"
 #include "popup/option_table.h"
+#include "popup/output_file.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <new>
 #include <unistd.h>
 
 namespace {
@@ -133,10 +137,14 @@ Arguments parse(int argc, char** argv, const std::vector<std::string>& known, co
   return args;
 }
 
-// The file named by -o (or --output).
-std::string output_path(const Arguments& args, const char* missing) {
-  for (const char* flag : {"--output", "-o"})
-    if (args.flags.count(flag) && !args.flags.at(flag).empty()) return args.flags.at(flag);
+// The file named by -o (or --output), checked writable before any work.
+std::string output_path(const Arguments& args, const char* missing, const char* what) {
+  for (const char* flag : {"--output", "-o"}) {
+    if (!args.flags.count(flag)) continue;
+    if (args.flags.at(flag).empty()) throw UsageError{std::string(flag) + " needs a file name, not an empty one"};
+    popup::check_output_path(args.flags.at(flag), what);
+    return args.flags.at(flag);
+  }
   throw UsageError{missing};
 }
 
@@ -160,7 +168,7 @@ int whole_number(const std::string& flag, const std::string& text, int lo, int h
 int simulate_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--samples", "--max-step"}, kSimulateUsage);
   if (args.positional.size() != 1) throw UsageError{"simulate takes one design file"};
-  const std::string out = output_path(args, "simulate needs -o OUT.json");
+  const std::string out = output_path(args, "simulate needs -o OUT.json", "design file");
   popup::MotionOptions options;
   if (args.flags.count("--samples")) options.min_samples = whole_number("--samples", args.flags.at("--samples"), 64, 100000);
   if (args.flags.count("--max-step")) options.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
@@ -318,7 +326,7 @@ int solve_command(int argc, char** argv) {
   const std::string usage = solve_usage();
   const Arguments args = parse(argc, argv, known, usage.c_str(), switches);
   if (args.positional.size() != 2) throw UsageError{"solve takes two pictures: SOURCE and TARGET"};
-  const std::string out = output_path(args, "solve needs -o DESIGN.json");
+  const std::string out = output_path(args, "solve needs -o DESIGN.json", "design file");
   auto given = [&](const std::string& flag) { return args.flags.count(flag) != 0; };
   // Each option's value: the flag's, else the table's default.
   auto number = [&](const char* name) {
@@ -398,14 +406,12 @@ int solve_command(int argc, char** argv) {
 int paint_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--dpi", "--redundant-paint"}, kPaintUsage);
   if (args.positional.size() != 1) throw UsageError{"paint takes one design file"};
-  const std::string out = output_path(args, "paint needs -o OUT.json");
+  const std::string out = output_path(args, "paint needs -o OUT.json", "design file");
   popup::PaintOptions options;
   if (args.flags.count("--dpi")) options.dpi = table_number(popup::option_spec("dpi"), "--dpi", args.flags.at("--dpi"));
-  if (args.flags.count("--redundant-paint")) {
-    const std::string v = args.flags.at("--redundant-paint");
-    if (v != "average" && v != "page") throw UsageError{"--redundant-paint takes average or page, not '" + v + "'"};
-    options.redundant = popup::redundant_paint_from_string(v);
-  }
+  if (args.flags.count("--redundant-paint"))
+    options.redundant = popup::redundant_paint_from_string(
+        table_choice(popup::option_spec("redundant_paint"), args.flags.at("--redundant-paint")));
 
   const popup::PaintedDesign painted = popup::paint_design_file(args.positional[0], out, options);
   std::cout << "wrote " << out << " and " << painted.faces << " face textures and the page's at " << options.dpi
@@ -416,7 +422,7 @@ int paint_command(int argc, char** argv) {
 int blueprint_command(int argc, char** argv) {
   const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage);
   if (args.positional.size() != 1) throw UsageError{"blueprint takes one design file"};
-  const std::string out = output_path(args, "blueprint needs -o OUT.pdf");
+  const std::string out = output_path(args, "blueprint needs -o OUT.pdf", "PDF");
   popup::BlueprintOptions options;
   if (args.flags.count("--paper")) {
     options.paper = popup::paper_from_string(table_choice(popup::option_spec("paper"), args.flags.at("--paper")));
@@ -424,6 +430,10 @@ int blueprint_command(int argc, char** argv) {
   if (args.flags.count("--dpi"))
     options.dpi = static_cast<int>(table_number(popup::option_spec("blueprint_dpi"), "--dpi", args.flags.at("--dpi")));
   const std::string svg = args.flags.count("--svg") ? args.flags.at("--svg") : "";
+  if (args.flags.count("--svg")) {
+    if (svg.empty()) throw UsageError{"--svg needs a file name, not an empty one"};
+    popup::check_output_path(svg, "SVG");
+  }
   const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
   std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "
             << bp.pages.size() << " " << popup::to_string(options.paper) << " sheets and " << bp.assembly_pages.size()
@@ -431,9 +441,19 @@ int blueprint_command(int argc, char** argv) {
   return 0;
 }
 
+// Ctrl-C or a kill: the temporary files of unfinished outputs go, the
+// previous outputs stay, and the process ends by the signal as it would have.
+void on_interrupt(int signal_number) {
+  popup::remove_partial_outputs();
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
 }  // namespace
 
-int main(int argc, char** argv) {
+// The whole command line but for the signal handlers: main, and the test
+// runner that forks it for each of many command lines (tests/tools).
+int popup_book_main(int argc, char** argv) {
   try {
     if (argc < 2) throw UsageError{"no command given"};
     const std::string command = argv[1];
@@ -453,8 +473,22 @@ int main(int argc, char** argv) {
   } catch (const popup::Error& e) {
     std::cerr << "popup-book: " << e.what() << "\n";
     return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "popup-book: out of memory: the pictures or the design are too large for this machine\n";
+    return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::cerr << "popup-book: " << e.path1().string() << ": " << e.code().message() << "\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "popup-book: internal error: " << e.what() << "\n";
     return 3;
   }
 }
+
+#ifndef POPUP_CLI_WITHOUT_MAIN
+int main(int argc, char** argv) {
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+  return popup_book_main(argc, argv);
+}
+#endif
