@@ -82,9 +82,10 @@ TEST(Refinement, CutsThePaperOutsideBothPicturesTheGroundIncluded) {
   // Every picture patch of the root is cut, the ground too (it is printed
   // and glued onto the page); the pull-tab is not.
   EXPECT_EQ(report.cropped_patches, (std::vector<int>{0, 1, 2, 3}));
-  for (const Patch& p : n.design.mechanism.patches)
+  for (const Patch& p : n.design.mechanism.patches) {
     if (p.role == PatchRole::Tab)
       EXPECT_NEAR(area(p.polygon), area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon), 1e-9);
+  }
   for (int s = 0; s < 2; ++s) {
     // Of the 2 x 20 mm bands on each patch only the hinge strips stay.
     EXPECT_LT(report.after.redundant[s], report.before.redundant[s] - 1500.0) << "state " << s;
@@ -144,7 +145,7 @@ TEST(Refinement, HiddenPaperIsCutAndWhatIsSeenStays) {
 TEST(Refinement, PaperSeenInsideAPictureIsNeverCut) {
   // Every example design, against two pictures that each cover part of it:
   // the picture each flat state shows keeps every cell of paper it had.
-  for (const std::string& name : {"figure9", "vm_on_pm_inner", "sm_on_pm", "ep_on_vm", "five_mechanisms"}) {
+  for (const std::string name : {"figure9", "vm_on_pm_inner", "sm_on_pm", "ep_on_vm", "five_mechanisms"}) {
     Design design = example(name);
     simulate(design);
     auto picture = [](int state, double x, double y) {
