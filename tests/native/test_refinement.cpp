@@ -83,8 +83,8 @@ TEST(Refinement, CutsThePaperOutsideBothPicturesTheGroundIncluded) {
   // and glued onto the page); the pull-tab is not.
   EXPECT_EQ(report.cropped_patches, (std::vector<int>{0, 1, 2, 3}));
   for (const Patch& p : n.design.mechanism.patches) {
-    if (p.role == PatchRole::Tab)
-      EXPECT_NEAR(area(p.polygon), area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon), 1e-9);
+    if (p.role != PatchRole::Tab) continue;
+    EXPECT_NEAR(area(p.polygon), area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon), 1e-9);
   }
   for (int s = 0; s < 2; ++s) {
     // Of the 2 x 20 mm bands on each patch only the hinge strips stay.
