@@ -162,8 +162,9 @@ def test_numbers_past_double_are_refused_without_echo(cli, tmp_path):
 def test_a_huge_page_is_refused_before_any_work(cli, tmp_path):
     done = run_cli(cli, "solve", CAR, ROBOT, "-o", tmp_path / "x.json", "--page-size", "100000x100000",
                    "--time-limit", "5")
-    assert done.returncode == 1
-    assert done.stderr == "popup-book: the page must be 50 to 1000 mm on each side, not 100000 x 100000 mm\n"
+    # The option table's range, as a usage error (before the pictures are read).
+    assert done.returncode == 2
+    assert done.stderr.startswith("popup-book: --page-size takes a number from 50 to 1000 mm, not '100000'")
 
 
 def test_pictures_too_large_to_decode_are_refused_with_their_size(cli, tmp_path):
