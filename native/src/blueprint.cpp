@@ -6,9 +6,12 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <sstream>
 
+#include "popup/collision.h"
 #include "popup/error.h"
+#include "popup/flat_state.h"
 #include "popup/motion.h"
 
 namespace popup {
@@ -30,7 +33,8 @@ void BlueprintOptions::validate() const {
   check(margin_mm >= 0 && margin_mm <= 40, "margin must be 0 to 40 mm");
   check(footer_mm >= 8 && footer_mm <= 40, "footer must be 8 to 40 mm");
   check(gap_mm >= 1 && gap_mm <= 20, "the gap between pieces must be 1 to 20 mm");
-  check(tab_depth_mm >= 2 && tab_depth_mm <= 30, "tab depth must be 2 to 30 mm");
+  check(tab_depth_mm >= craft.min_tab_depth_mm && tab_depth_mm <= 30,
+        "tab depth must be " + std::to_string(std::lround(craft.min_tab_depth_mm)) + " to 30 mm (a shallower tab does not hold)");
   check(tab_angle_deg >= 30 && tab_angle_deg <= 90, "tab angle must be 30 to 90 degrees");
   check(slit_clearance_mm >= 0 && slit_clearance_mm <= 10, "slit clearance must be 0 to 10 mm");
   check(slit_inset_mm >= 1 && slit_inset_mm <= 20, "slit inset must be 1 to 20 mm");
@@ -45,6 +49,17 @@ int Blueprint::piece_count() const {
 
 Eigen::AlignedBox2d Blueprint::printable() const {
   return Eigen::AlignedBox2d(Vec2(margin_mm, margin_mm), Vec2(width_mm - margin_mm, height_mm - margin_mm - footer_mm));
+}
+
+double Blueprint::fill() const {
+  double paper = 0.0;
+  for (const BlueprintPage& page : pages)
+    for (const Piece& piece : page.pieces) {
+      for (const PieceFace& face : piece.faces) paper += std::abs(signed_area(face.outline));
+      for (const GlueTab& tab : piece.tabs) paper += std::abs(signed_area(tab.outline));
+    }
+  const double sheets = static_cast<double>(pages.size()) * printable().volume();
+  return sheets > 0 ? paper / sheets : 0.0;
 }
 
 double overlap_area(const Polygon2& a, const Polygon2& b) {
@@ -177,18 +192,42 @@ bool polygon_inside(const Polygon2& inner, const Polygon2& outer) {
   return overlap_area(inner, outer) > std::abs(signed_area(inner)) - 1e-6;
 }
 
-// The largest tab standing on base a->b towards `normal` that fits inside `host`.
+// True when the segment keeps more than `clearance` from the polygon.
+bool clear_of(const Polygon2& polygon, const Segment& s, double clearance) {
+  if (contains(polygon, s.a) || contains(polygon, s.b)) return false;
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const Vec2& p = polygon[i];
+    const Vec2& q = polygon[(i + 1) % polygon.size()];
+    const double d1 = cross(q - p, s.a - p), d2 = cross(q - p, s.b - p);
+    const double d3 = cross(s.b - s.a, p - s.a), d4 = cross(s.b - s.a, q - s.a);
+    if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0))) return false;  // they cross
+    const double gap = std::min({distance_to_segment(s.a, p, q), distance_to_segment(s.b, p, q),
+                                 distance_to_segment(p, s.a, s.b), distance_to_segment(q, s.a, s.b)});
+    if (gap <= clearance) return false;
+  }
+  return true;
+}
+
+bool clear_of_all(const Polygon2& polygon, const std::vector<Segment>& slits, double clearance) {
+  for (const Segment& s : slits)
+    if (!clear_of(polygon, s, clearance)) return false;
+  return true;
+}
+
+// The largest tab standing on base a->b towards `normal` that fits inside
+// `host`, clear of the host's slits, between `min_depth` and `depth` deep
+// (plus `extra_depth` for a tab that first passes through a slit).
 Polygon2 fit_tab(const Vec2& a, const Vec2& b, const Vec2& normal, const Polygon2& host, double depth,
-                 double angle, double extra_depth = 0.0) {
+                 double min_depth, double angle, const std::vector<Segment>& slits, double slit_clearance,
+                 double extra_depth = 0.0) {
   const double length = (b - a).norm();
-  for (double scale : {1.0, 0.75, 0.5, 0.35}) {
-    for (double inset : {0.12, 0.2, 0.3}) {
-      const double d = scale * depth;
+  for (double d : {depth, 0.5 * (depth + min_depth), min_depth}) {
+    for (double inset : {0.12, 0.2, 0.3, 0.4}) {
       const double in = std::min(inset * length, 25.0 * inset);  // short ends on long hinges
       const double top = length - 2 * in - 2 * (d + extra_depth) / std::tan(angle);
       if (top < 0.15 * length) continue;
       Polygon2 tab = trapezoid(a, b, normal, d + extra_depth, angle, in);
-      if (polygon_inside(tab, host)) return tab;
+      if (polygon_inside(tab, host) && clear_of_all(tab, slits, slit_clearance)) return tab;
     }
   }
   return {};
@@ -293,9 +332,30 @@ struct Layouter {
   std::vector<std::pair<int, int>> butted;  // glued patches with no room for a tab, and their hosts
   std::vector<int> part_of;  // patch -> part number
   double tab_angle;
+  // Every slit cut in each patch (flat layout): the slide patches' and those
+  // the flat tabs of opposite linkages pass through. No glue may close them.
+  std::vector<std::vector<Segment>> slits_on;
+  double glue_clearance;     // glue keeps this far from a slit
 
   Layouter(const Design& d, const BlueprintOptions& o)
-      : design(d), options(o), m(d.mechanism), poses(opening_poses(d)), tab_angle(deg2rad(o.tab_angle_deg)) {}
+      : design(d), options(o), m(d.mechanism), poses(opening_poses(d)), tab_angle(deg2rad(o.tab_angle_deg)),
+        glue_clearance(std::max(1.0, o.slit_clearance_mm)) {}
+
+  // Every joint is made afresh for a new numbering (which piece carries a
+  // hinge's tab follows the part numbers).
+  void make_joints() {
+    joints.clear();
+    taped.clear();
+    butted.clear();
+    slits_on.assign(m.patches.size(), {});
+    for (const Slit& slit : m.slits) {
+      double width = 0.0;
+      slits_on[slit.patch].push_back(slide_slit(slit, width));
+    }
+    add_flat_tab_joints();
+    add_hinge_joints();
+    add_glue_area_joints();
+  }
 
   std::string patch_name(int id) const {
     const Patch& p = m.patches[id];
@@ -336,7 +396,8 @@ struct Layouter {
     double best = 0.0;
     for (int side : {-carrier_side, carrier_side}) {  // unfolded first
       if (destination_side != 0 && side != destination_side) continue;
-      const Polygon2 tab = fit_tab(h.line[0], h.line[1], side * line.normal(), dp, options.tab_depth_mm, tab_angle);
+      const Polygon2 tab = fit_tab(h.line[0], h.line[1], side * line.normal(), dp, options.tab_depth_mm,
+                                   options.craft.min_tab_depth_mm, tab_angle, slits_on[destination], glue_clearance);
       double area = tab.empty() ? 0.0 : std::abs(signed_area(tab));
       // Rather not where another tab is glued already.
       for (const Joint& other : joints)
@@ -367,31 +428,21 @@ struct Layouter {
       auto area = [](const Joint& j) { return j.mark.empty() ? 0.0 : std::abs(signed_area(j.mark)); };
       Joint& chosen = area(preferred) >= 0.6 * area(other) && area(preferred) > 0 ? preferred : other;
       if (chosen.mark.empty())
-        taped.push_back(h.id);  // too short for any tab
+        taped.push_back(h.id);  // no room for a tab deep enough to hold
       else
         joints.push_back(chosen);
     }
   }
 
-  void add_glue_joints() {
+  // The glued patches that only extend their host across a hinge line: a
+  // flat tab over the edge they share, through a slit for an opposite linkage.
+  void add_flat_tab_joints() {
     for (const Patch& p : m.patches) {
-      if (p.glued_to < 0) continue;
+      if (p.glued_to < 0 || glue_overlap(p).has_value()) continue;
       const Patch& host = m.patches[p.glued_to];
       Joint j;
       j.carrier = p.id;
       j.destination = host.id;
-      // The largest piece where they overlap (the host may be non-convex once refined).
-      const std::vector<Polygon2> shared = intersection(p.polygon, host.polygon);
-      const double overlap = shared.empty() ? 0.0 : std::abs(signed_area(shared.front()));
-      if (overlap >= std::min(1.0, 0.05 * std::abs(signed_area(p.polygon)))) {
-        j.kind = Joint::GlueArea;
-        j.mark = shared.front();
-        j.mark_face = p.glued_side >= 0 ? 1 : -1;
-        j.carrier_face = -j.mark_face;
-        joints.push_back(j);
-        continue;
-      }
-      // It only extends its host across a hinge line: a flat tab over the edge they share.
       if (!shared_edge(p.polygon, host.polygon, j.base))
         throw Error("blueprint: " + piece_name(p.id) + " is glued to " + piece_name(host.id) +
                     " but neither overlaps nor touches it");
@@ -399,11 +450,13 @@ struct Layouter {
       const Vec2 inwards = side_of(host.polygon, j.base.a, j.base.b) * line.normal();
       const int g = p.glued_side >= 0 ? 1 : -1;
       const bool opposite = p.node < 0 || design.tree.nodes[p.node].linkage == LinkageKind::Opposite;
+      const std::vector<Segment>& host_slits = slits_on[host.id];
       if (opposite) {
         // Through a slit near the hinge line, glued on the host's other face beyond it.
         j.kind = Joint::SlitTab;
         const double inset = options.slit_inset_mm;
-        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, tab_angle, inset);
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm,
+                        options.craft.min_tab_depth_mm, tab_angle, host_slits, glue_clearance, inset);
         if (!j.tab.empty()) {
           const Line2 slit_line{j.base.a + inset * inwards, line.direction};
           // What lies beyond the slit is glued: the side of the slit line away from the base.
@@ -429,15 +482,66 @@ struct Layouter {
       }
       if (j.tab.empty()) {  // no opposite linkage, or no room for its slit: a flat tab on the host's face
         j.kind = Joint::FlatTab;
-        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm, tab_angle);
+        j.tab = fit_tab(j.base.a, j.base.b, inwards, host.polygon, options.tab_depth_mm,
+                        options.craft.min_tab_depth_mm, tab_angle, host_slits, glue_clearance);
         j.mark = j.tab;
         j.mark_face = g;
         j.tab_half = g;
       }
-      if (j.tab.empty())
+      if (j.tab.empty()) {
         butted.push_back({p.id, host.id});  // no room for any tab: taped edge to edge
-      else
-        joints.push_back(j);
+        continue;
+      }
+      if (j.kind == Joint::SlitTab) slits_on[host.id].push_back(j.slit);
+      joints.push_back(j);
+    }
+  }
+
+  // Where a glued patch overlaps its host enough to be glued flat there: the
+  // largest piece of their overlap (the host may be non-convex once refined).
+  std::optional<Polygon2> glue_overlap(const Patch& p) const {
+    const std::vector<Polygon2> shared = intersection(p.polygon, m.patches[p.glued_to].polygon);
+    const double overlap = shared.empty() ? 0.0 : std::abs(signed_area(shared.front()));
+    if (overlap < std::min(1.0, 0.05 * std::abs(signed_area(p.polygon)))) return std::nullopt;
+    return shared.front();
+  }
+
+  // Glued flat where they overlap, the glue cut back from every slit in
+  // either patch so that none is closed.
+  void add_glue_area_joints() {
+    for (const Patch& p : m.patches) {
+      if (p.glued_to < 0) continue;
+      const std::optional<Polygon2> shared = glue_overlap(p);
+      if (!shared) continue;
+      Joint j;
+      j.kind = Joint::GlueArea;
+      j.carrier = p.id;
+      j.destination = p.glued_to;
+      j.mark = *shared;
+      j.mark_face = p.glued_side >= 0 ? 1 : -1;
+      j.carrier_face = -j.mark_face;
+      const double whole = std::abs(signed_area(j.mark));
+      std::vector<Segment> slits = slits_on[j.destination];
+      slits.insert(slits.end(), slits_on[j.carrier].begin(), slits_on[j.carrier].end());
+      for (const Segment& slit : slits) {
+        if (clear_of(j.mark, slit, glue_clearance)) continue;
+        // Keep the larger side of a band along the slit.
+        const Vec2 u = (slit.b - slit.a).normalized(), n(-u.y(), u.x());
+        const double band = glue_clearance + 0.05;
+        const Polygon2 left = clip_to_left_of(j.mark, Line2{slit.a + band * n, u});
+        const Polygon2 right = clip_to_left_of(j.mark, Line2{slit.a - band * n, -u});
+        const double left_area = left.size() < 3 ? 0.0 : std::abs(signed_area(left));
+        const double right_area = right.size() < 3 ? 0.0 : std::abs(signed_area(right));
+        j.mark = left_area >= right_area ? left : right;
+      }
+      const double kept = j.mark.size() < 3 ? 0.0 : std::abs(signed_area(j.mark));
+      const double enough = std::min(0.25 * whole, std::pow(options.craft.min_tab_depth_mm, 2));
+      if (kept < enough || !clear_of_all(j.mark, slits, 0.5 * glue_clearance))
+        throw Error("blueprint: " + piece_name(p.id) + " is glued onto " + piece_name(j.destination) + " over " +
+                    fmt(whole) + " mm^2, but a slit crosses that area and only " + fmt(kept) +
+                    " mm^2 of it lies clear of the slit: glue there would close the slit. Move or shrink the "
+                    "glued patch in the design so that it leaves the slit free");
+      joints.push_back(j);
     }
   }
 
@@ -558,11 +662,10 @@ struct Layouter {
   }
 
   // The design's slit, lengthened to the slide patch's width plus clearance
-  // where the patch holding it has room.
-  template <typename Half>
-  void add_slide_slit(Piece& piece, const Slit& s, const Half& half, bool two_sided) const {
+  // where the patch holding it has room; `width` is the slide patch's.
+  Segment slide_slit(const Slit& s, double& width) const {
     const Patch& slide = m.patches[s.slide_patch];
-    double width = 0.0;
+    width = 0.0;
     for (const Hinge& h : m.hinges)
       if (h.patches[1] == slide.id || h.patches[0] == slide.id) width = std::max(width, (h.line[1] - h.line[0]).norm());
     const Vec2 mid = 0.5 * (s.line[0] + s.line[1]);
@@ -585,7 +688,76 @@ struct Layouter {
     if (hi - lo < std::max(width, (s.line[1] - s.line[0]).norm()) - 1e-6)
       throw Error("blueprint: the slit for " + piece_name(slide.id) + " (at least " + fmt(width) +
                   " mm) does not fit on " + piece_name(s.patch));
-    add_slit(piece, {mid + lo * u, mid + hi * u}, slide.id, width, half, two_sided);
+    return {mid + lo * u, mid + hi * u};
+  }
+
+  template <typename Half>
+  void add_slide_slit(Piece& piece, const Slit& s, const Half& half, bool two_sided) const {
+    double width = 0.0;
+    const Segment extent = slide_slit(s, width);
+    add_slit(piece, extent, s.slide_patch, width, half, two_sided);
+  }
+
+  // What a person could not cut as printed (CraftLimits): strips narrower
+  // than a knife cuts cleanly, holes too small to cut, outlines that touch
+  // themselves (the knife cannot follow them).
+  std::vector<std::string> craft_problems(const Piece& piece) const {
+    const CraftLimits& craft = options.craft;
+    std::vector<std::string> out;
+    const double narrowest = narrowest_strip(m.patches[piece.patch].polygon);
+    if (narrowest < craft.min_strip_mm)
+      out.push_back("piece " + std::to_string(piece.part) + " (" + piece.name + ") is " + fmt(narrowest) +
+                    " mm wide at its narrowest, under the " + fmt(craft.min_strip_mm, 0) + " mm a knife cuts cleanly");
+    for (size_t i = 0; i < piece.cut.size(); ++i) {
+      const Polygon2& loop = piece.cut[i];
+      if (touches_itself(loop))
+        out.push_back("the cut outline of piece " + std::to_string(piece.part) + " touches itself");
+      for (size_t k = 0; k < piece.cut.size(); ++k) {
+        const double area = std::abs(signed_area(loop));
+        if (k != i && contains(piece.cut[k], loop.front()) && area < craft.min_hole_mm2)
+          out.push_back("piece " + std::to_string(piece.part) + " has a hole of " + fmt(area) + " mm^2, under the " +
+                        fmt(craft.min_hole_mm2, 0) + " mm^2 a knife can cut");
+      }
+    }
+    return out;
+  }
+
+  // The narrowest the paper of a polygon gets between two edges that face
+  // each other (not at a corner, where two edges meet).
+  static double narrowest_strip(const Polygon2& polygon) {
+    const size_t n = polygon.size();
+    double narrowest = 1e300;
+    for (size_t i = 0; i < n; ++i)
+      for (size_t k = i + 2; k < n; ++k) {
+        if (i == 0 && k == n - 1) continue;  // neighbours across the closing vertex
+        const Vec2 &a = polygon[i], &b = polygon[(i + 1) % n], &c = polygon[k], &d = polygon[(k + 1) % n];
+        if ((b - a).normalized().dot((d - c).normalized()) > -0.9) continue;  // not facing each other
+        narrowest = std::min({narrowest, distance_to_segment(a, c, d), distance_to_segment(b, c, d),
+                              distance_to_segment(c, a, b), distance_to_segment(d, a, b)});
+      }
+    // A convex polygon's width (two sides nearly parallel or a vertex over a side).
+    for (size_t i = 0; i < n; ++i) {
+      const Line2 side{polygon[i], (polygon[(i + 1) % n] - polygon[i]).normalized()};
+      double reach = 0.0;
+      bool convex_side = true;
+      for (const Vec2& v : polygon) {
+        const double d = side.signed_distance(v);
+        convex_side = convex_side && d > -1e-6;
+        reach = std::max(reach, d);
+      }
+      if (convex_side) narrowest = std::min(narrowest, reach);
+    }
+    return narrowest;
+  }
+
+  static bool touches_itself(const Polygon2& loop) {
+    const size_t n = loop.size();
+    for (size_t i = 0; i < n; ++i)
+      for (size_t k = 0; k < n; ++k) {
+        if (k == i || (k + 1) % n == i) continue;  // the vertex's own edges
+        if (distance_to_segment(loop[i], loop[k], loop[(k + 1) % n]) < 0.05) return true;
+      }
+    return false;
   }
 
   static bool self_overlaps(const Piece& piece) {
@@ -878,6 +1050,270 @@ void attach_textures(Piece& piece, const nlohmann::json& textures, const std::st
 
 }  // namespace
 
+namespace {
+
+// How far below its ground the design swings (mm, 0 when nothing does), and
+// the patch that goes deepest. Solved with ground collision it cannot.
+double depth_below_ground(const Design& design, int& deepest) {
+  deepest = -1;
+  const Mechanism& m = design.mechanism;
+  if (design.ground_collision()) return 0.0;
+  CollisionOptions check;
+  check.ground_collision = true;
+  check.require_step_bound = false;
+  bool below = false;
+  for (const Collision& c : find_collisions(m, check).collisions) below = below || c.patches[1] < 0;
+  if (!below) return 0.0;
+  double depth = 0.0;
+  for (const std::vector<Pose>& sample : opening_poses(design))
+    for (const Patch& p : m.patches)
+      for (const Vec2& v : p.polygon) {
+        const double z = (sample[p.id] * lift(v)).z();
+        if (-z > depth) depth = -z, deepest = p.id;
+      }
+  return depth;
+}
+
+// The patches joined to each patch: hinged to it, glued onto it or it onto them.
+std::vector<std::vector<int>> neighbours(const Mechanism& m) {
+  std::vector<std::vector<int>> out(m.patches.size());
+  auto join = [&](int a, int b) {
+    out[a].push_back(b);
+    out[b].push_back(a);
+  };
+  for (const Hinge& h : m.hinges) join(h.patches[0], h.patches[1]);
+  for (const Patch& p : m.patches)
+    if (p.glued_to >= 0) join(p.id, p.glued_to);
+  return out;
+}
+
+// Pairs (inner, outer) of patches glued onto one face of one host where they
+// overlap: the inner lies nearer the host (in the flat layout's stacking,
+// which the painted faces follow), so it goes on first.
+std::vector<std::pair<int, int>> stacked_glue(const Mechanism& m) {
+  const FlatLayout flat = flat_layout(m, FlatState::Untransformed);
+  std::vector<std::pair<int, int>> out;
+  for (const Patch& a : m.patches)
+    for (const Patch& b : m.patches) {
+      if (a.id >= b.id || a.glued_to < 0 || a.glued_to != b.glued_to || a.glued_side != b.glued_side) continue;
+      const Polygon2& host = m.patches[a.glued_to].polygon;
+      for (const Polygon2& ab : intersection(a.polygon, b.polygon))
+        for (const Polygon2& shared : intersection(ab, host)) {
+          if (std::abs(signed_area(shared)) < 0.5) continue;
+          const std::array<int, 3> t = triangulate(shared).front();
+          const std::vector<int> layers = flat.layers_at((shared[t[0]] + shared[t[1]] + shared[t[2]]) / 3.0);
+          auto depth = [&](int id) {
+            const auto at = std::find(layers.begin(), layers.end(), id);
+            const auto host_at = std::find(layers.begin(), layers.end(), a.glued_to);
+            return at == layers.end() || host_at == layers.end() ? 0L : std::abs(at - host_at);
+          };
+          if (depth(a.id) <= depth(b.id)) out.push_back({a.id, b.id});
+          else out.push_back({b.id, a.id});
+          goto next_pair;
+        }
+    next_pair:;
+    }
+  return out;
+}
+
+// The building order: the ground, then each time the first patch by
+// priority (those in `early` first, then the design's order) that joins one
+// already on, once what it is glued over is on and, for one in `late`,
+// once every early one is.
+std::vector<int> building_order(const Mechanism& m, const std::vector<bool>& early, const std::vector<bool>& late) {
+  const std::vector<std::vector<int>> joined = neighbours(m);
+  const std::vector<std::pair<int, int>> stacked = stacked_glue(m);
+  const size_t n = m.patches.size();
+  std::vector<bool> placed(n, false);
+  std::vector<int> order;
+  for (const Patch& p : m.patches)
+    if (p.role == PatchRole::Ground) order.push_back(p.id), placed[p.id] = true;
+  while (order.size() < n) {
+    bool early_left = false;
+    for (size_t i = 0; i < n; ++i) early_left = early_left || (early[i] && !placed[i]);
+    int best = -1;
+    for (int pass = 0; pass < 2 && best < 0; ++pass)  // the second pass: no joined one left (a loose part)
+      for (size_t i = 0; i < n; ++i) {
+        if (placed[i] || (late[i] && early_left && pass == 0)) continue;
+        bool ready = pass == 1;
+        for (int k : joined[i]) ready = ready || placed[k];
+        for (const auto& [inner, outer] : stacked) ready = ready && !(outer == static_cast<int>(i) && !placed[inner]);
+        if (!ready) continue;
+        if (best < 0 || (early[i] && !early[best])) best = static_cast<int>(i);
+      }
+    if (best < 0)  // only a cycle of stacking rules is left: take the design's order
+      for (size_t i = 0; i < n && best < 0; ++i)
+        if (!placed[i]) best = static_cast<int>(i);
+    order.push_back(best);
+    placed[best] = true;
+  }
+  return order;
+}
+
+// The assembly steps, in building order (parts are numbered in it): each
+// piece joined to those already on; the ground onto the book page once
+// everything glued under it is on (never, for a free-standing build).
+void write_steps(Blueprint& bp, const Layouter& layouter, const std::vector<int>& order, int ground, double below,
+                 int deepest) {
+  const Mechanism& m = layouter.m;
+  auto part = [&](int patch) { return layouter.part_of[patch]; };
+  auto piece = [](int n) { return "piece " + std::to_string(n); };
+  auto made_at = [&](const Joint& j) { return std::max(part(j.carrier), part(j.destination)); };
+  int page_after = 1;  // the ground goes onto the page after this part's step
+  std::vector<int> under;
+  for (const Joint& j : layouter.joints)
+    if (j.destination == ground && j.mark_face < 0) {
+      page_after = std::max(page_after, made_at(j));
+      under.push_back(part(j.carrier));
+    }
+  std::sort(under.begin(), under.end());
+  under.erase(std::unique(under.begin(), under.end()), under.end());
+
+  std::vector<std::string> text;
+  auto line = [&](const std::string& s) {
+    const std::vector<std::string> lines = wrap(s, kLineChars, "    ");
+    text.insert(text.end(), lines.begin(), lines.end());
+  };
+  line("Print at 100% (no 'fit to page'): the scale bar on every sheet must measure 50 mm.");
+  line("Cut every piece out along the solid black lines, and cut the slits (short black lines inside pieces).");
+  line("Two-sided pieces: fold along the red dash-dot mountain line, blank sides together, and glue the two halves "
+       "back to back. Then crease every glue tab along its blue dashed valley line.");
+  line("A tab labelled A1 (\"onto 3\") is glued onto the grey area labelled A1 on piece 3. Glue on the tab's blank "
+       "side, and keep glue off the slits. Do the steps in their order.");
+  text.push_back("");
+
+  Eigen::AlignedBox2d ground_box;
+  for (const Vec2& v : bp.ground_on_page) ground_box.extend(v);
+  const std::string onto_page = "glue piece 1 onto the book page (" + fmt(bp.book_width_mm, 0) + " x " +
+                                fmt(bp.book_height_mm, 0) + " mm) as the diagram shows, its box " +
+                                fmt(ground_box.min().x() + 0.5 * bp.book_width_mm) + " mm from the page's left edge and " +
+                                fmt(ground_box.min().y() + 0.5 * bp.book_height_mm) +
+                                " mm from its bottom edge, the page lying open and flat";
+  std::vector<const Joint*> made;  // so far, to say what lies over what
+  auto add = [&](AssemblyStep step, const std::string& what) {
+    step.text = std::to_string(bp.steps.size() + 1) + ". " + what;
+    line(step.text);
+    bp.steps.push_back(step);
+  };
+  for (size_t i = 0; i < order.size(); ++i) {
+    const int n = static_cast<int>(i) + 1;
+    AssemblyStep step;
+    step.part = n;
+    if (n == 1) {
+      if (bp.free_standing) {
+        add(step, "Piece 1 is the ground. This pop-up stands free: as it moves, " + piece(part(deepest)) +
+                      " swings " + fmt(below, 0) + " mm below piece 1, so do not glue piece 1 onto a book page or a "
+                      "card. Build it in your hands, and show it held by the edges of piece 1 or laid across two "
+                      "books with the space under it clear.");
+      } else if (page_after == 1) {
+        step.ground_onto_page = true;
+        add(step, "Piece 1 is the ground: " + onto_page + ".");
+      } else {
+        add(step, "Piece 1 is the ground: keep it loose for now; pieces glued under it go on first.");
+      }
+      continue;
+    }
+    std::vector<std::string> actions;
+    for (const Joint& j : layouter.joints) {
+      if (made_at(j) != n) continue;
+      const int cp = part(j.carrier), dp = part(j.destination);
+      std::string where = std::string("the ") + face_name(j.mark_face) + " of " + piece(dp) + " at " + j.label;
+      if (dp == 1 && j.mark_face < 0 && !bp.free_standing) where += " (piece 1 is not on the book page yet)";
+      std::string s;
+      switch (j.kind) {
+        case Joint::HingeTab:
+          s = "glue tab " + j.label + " of " + piece(cp) + " onto " + where + " (a hinge: leave the crease free)";
+          break;
+        case Joint::GlueArea:
+          s = "glue the " + std::string(face_name(j.carrier_face)) + " area " + j.label + " of " + piece(cp) +
+              " flat onto " + where;
+          break;
+        case Joint::FlatTab:
+          s = "glue the flat tab " + j.label + " of " + piece(cp) + " onto " + where + ", edges meeting on the hinge line";
+          break;
+        case Joint::SlitTab:
+          s = "push the tab " + j.label + " of " + piece(cp) + " through the slit in " + piece(dp) +
+              " and glue it onto " + where;
+          break;
+      }
+      // Where glue areas stack, the later lies on top.
+      for (const Joint* k : made)
+        if (k->destination == j.destination && k->mark_face == j.mark_face && overlap_area(j.mark, k->mark) > 1.0)
+          s += ", over " + piece(part(k->carrier)) + " where " + j.label +
+               " and " + k->label + " overlap";
+      made.push_back(&j);
+      step.joints.push_back(j.label);
+      actions.push_back(s);
+    }
+    for (int id : layouter.taped) {
+      const Hinge& h = m.hinges[id];
+      const int pa = part(h.patches[0]), pb = part(h.patches[1]);
+      if (std::max(pa, pb) != n) continue;
+      actions.push_back("tape " + piece(std::min(pa, pb)) + " and " + piece(std::max(pa, pb)) +
+                        " together along their hinge (" + fmt((h.line[1] - h.line[0]).norm()) +
+                        " mm, no room for a glue tab): tape on both faces, the edges just apart");
+    }
+    for (const auto& [patch, host] : layouter.butted) {
+      const int pa = part(patch), pb = part(host);
+      if (std::max(pa, pb) != n) continue;
+      actions.push_back(pb == 1 ? "glue " + piece(pa) + " flat onto the book page, its edge against the edge of piece 1"
+                                : "tape " + piece(pa) + " to " + piece(pb) + " edge to edge, flat (no room for a glue tab)");
+    }
+    for (const Slit& slit : m.slits) {
+      const int slide = part(slit.slide_patch), holder = part(slit.patch);
+      if (std::max(slide, holder) != n) continue;
+      step.threaded.push_back(slide);
+      actions.push_back("thread the free end of " + piece(slide) + " through its slit in " + piece(holder));
+    }
+    std::string s = "Piece " + std::to_string(n) + " (" + layouter.patch_name(order[i]) + "):";
+    for (size_t k = 0; k < actions.size(); ++k) s += (k ? "; " : " ") + actions[k];
+    add(step, s + (actions.empty() ? " it is joined by the next pieces." : "."));
+    if (n == page_after && n > 1 && !bp.free_standing) {
+      AssemblyStep page;
+      page.ground_onto_page = true;
+      std::string with;
+      for (size_t k = 0; k < under.size(); ++k)
+        with += (k ? (k + 1 == under.size() ? " and " : ", ") : "") + std::to_string(under[k]);
+      std::string u = onto_page;
+      u[0] = 'G';
+      add(page, u + ", with " + (under.size() > 1 ? "pieces " : "piece ") + with + " glued under it lying flat too.");
+    }
+  }
+  std::string tab_parts;
+  for (size_t i = 0; i < order.size(); ++i)
+    if (m.patches[order[i]].role == PatchRole::Tab) tab_parts += (tab_parts.empty() ? "" : ", ") + std::to_string(i + 1);
+  if (!tab_parts.empty())
+    line("The pull-tab is pieces " + tab_parts + ": with the book open, push and pull its handle to transform the pop-up.");
+  bp.assembly_pages = {text};
+}
+
+// Splits the assembly lines into printed pages (the first also holds the
+// book-page diagram), closing the line spacing a little rather than leave a
+// last page of a few lines.
+void paginate(Blueprint& bp, double height) {
+  const std::vector<std::string> text = bp.assembly_pages.front();
+  bp.assembly_pages.clear();
+  if (bp.free_standing) bp.assembly_diagram_mm = 0.0;
+  const double text_height = height - bp.assembly_title_mm;
+  auto pages_at = [&](double line_mm) {
+    const size_t first = static_cast<size_t>(std::max(1.0, (text_height - bp.assembly_diagram_mm) / line_mm));
+    const size_t later = static_cast<size_t>(std::max(1.0, text_height / line_mm));
+    return text.size() <= first ? 1 : 1 + (text.size() - first + later - 1) / later;
+  };
+  const size_t pages = pages_at(bp.assembly_line_mm);
+  if (pages > 1 && pages_at(4.0) < pages) bp.assembly_line_mm = 4.0;
+  const size_t first_lines =
+      static_cast<size_t>(std::max(1.0, (text_height - bp.assembly_diagram_mm) / bp.assembly_line_mm));
+  const size_t later_lines = static_cast<size_t>(std::max(1.0, text_height / bp.assembly_line_mm));
+  for (size_t at = 0; at < text.size();) {
+    const size_t take = std::min(text.size() - at, bp.assembly_pages.empty() ? first_lines : later_lines);
+    bp.assembly_pages.emplace_back(text.begin() + static_cast<long>(at), text.begin() + static_cast<long>(at + take));
+    at += take;
+  }
+}
+
+}  // namespace
+
 Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options) {
   options.validate();
   const Mechanism& m = design.mechanism;
@@ -889,23 +1325,37 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
   bp.margin_mm = options.margin_mm;
   bp.footer_mm = options.footer_mm;
   bp.dpi = options.dpi;
+  bp.min_text_mm = options.craft.min_text_mm;
   bp.book_width_mm = design.page_width_mm;
   bp.book_height_mm = design.page_height_mm;
   const Eigen::AlignedBox2d area = bp.printable();
   const double width = area.sizes().x(), height = area.sizes().y();
   if (width < 50 || height < 50) throw Error("blueprint: the margins leave no room on the paper");
+  int ground = 0, deepest = -1;
+  for (const Patch& p : m.patches)
+    if (p.role == PatchRole::Ground) ground = p.id;
+  const double below = depth_below_ground(design, deepest);
+  bp.free_standing = below > 0.0;
 
   Layouter layouter(design, options);
-  // Part numbers: the ground first, then in building order (parents before children).
-  std::vector<int> order;
-  for (const Patch& p : m.patches)
-    if (p.role == PatchRole::Ground) order.push_back(p.id);
-  for (const Patch& p : m.patches)
-    if (p.role != PatchRole::Ground) order.push_back(p.id);
-  layouter.part_of.assign(m.patches.size(), 0);
-  for (size_t i = 0; i < order.size(); ++i) layouter.part_of[order[i]] = static_cast<int>(i) + 1;
-  layouter.add_hinge_joints();
-  layouter.add_glue_joints();
+  auto number = [&](const std::vector<int>& order) {
+    layouter.part_of.assign(m.patches.size(), 0);
+    for (size_t i = 0; i < order.size(); ++i) layouter.part_of[order[i]] = static_cast<int>(i) + 1;
+    layouter.make_joints();
+  };
+  auto under_ground = [&](const Joint& j) { return j.destination == ground && j.mark_face < 0; };
+  // Numbered once in the design's order to see which patches are glued under
+  // the ground (on before the ground goes onto the page), then for good.
+  std::vector<int> order(m.patches.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  number(order);
+  std::vector<bool> early(m.patches.size(), false), late(m.patches.size(), false);
+  for (const Joint& j : layouter.joints)
+    if (under_ground(j)) early[j.carrier] = true;
+  for (const auto& [patch, host] : layouter.butted)
+    if (host == ground) late[patch] = true;  // laid on the book page beside the ground
+  order = building_order(m, early, late);
+  number(order);
   std::stable_sort(layouter.joints.begin(), layouter.joints.end(), [&](const Joint& a, const Joint& b) {
     return std::max(layouter.part_of[a.carrier], layouter.part_of[a.destination]) <
            std::max(layouter.part_of[b.carrier], layouter.part_of[b.destination]);
@@ -916,104 +1366,14 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
   for (int patch : order)
     for (Piece& piece : layouter.make_pieces(patch, width, height)) {
       attach_textures(piece, design.textures, options.texture_directory);
+      for (std::string& problem : layouter.craft_problems(piece)) bp.craft_problems.push_back({piece.part, problem});
       pieces.push_back(piece);
     }
   bp.pages = pack(pieces, area, options.gap_mm);
-  for (const Patch& p : m.patches)
-    if (p.role == PatchRole::Ground) bp.ground_on_page = p.polygon;
-
-  // The assembly instructions, from the ground up.
-  std::vector<std::string> text;
-  auto step = [&](const std::string& s) {
-    const std::vector<std::string> lines = wrap(s, kLineChars, "    ");
-    text.insert(text.end(), lines.begin(), lines.end());
-  };
-  Eigen::AlignedBox2d ground_box;
-  for (const Vec2& v : bp.ground_on_page) ground_box.extend(v);
-  step("Print at 100% (no 'fit to page'): the scale bar on every sheet must measure 50 mm.");
-  step("Cut every piece out along the solid black lines, and cut the slits (short black lines inside pieces).");
-  step("Two-sided pieces: fold along the red dash-dot mountain line, blank sides together, and glue the two halves "
-       "back to back. Then crease every glue tab along its blue dashed valley line.");
-  step("A tab labelled A1 is glued onto the grey area labelled A1 on another piece. Glue on the tab's blank side.");
-  text.push_back("");
-  std::map<int, std::vector<std::string>> at_part;  // the joints made when a part goes on
-  for (const Joint& j : layouter.joints) {
-    const int cp = layouter.part_of[j.carrier], dp = layouter.part_of[j.destination];
-    const std::string on = "piece " + std::to_string(dp);
-    const std::string where = std::string("the ") + face_name(j.mark_face) + " of " + on + " at " + j.label;
-    std::string s;
-    switch (j.kind) {
-      case Joint::HingeTab:
-        s = "glue tab " + j.label + " of piece " + std::to_string(cp) + " onto " + where + " (a hinge: leave the crease free)";
-        break;
-      case Joint::GlueArea:
-        s = "glue the " + std::string(face_name(j.carrier_face)) + " area " + j.label + " of piece " +
-            std::to_string(cp) + " flat onto " + where;
-        break;
-      case Joint::FlatTab:
-        s = "glue the flat tab " + j.label + " of piece " + std::to_string(cp) + " onto " + where +
-            ", edges meeting on the hinge line";
-        break;
-      case Joint::SlitTab:
-        s = "push the tab " + j.label + " of piece " + std::to_string(cp) + " through the slit in " + on +
-            " and glue it onto " + where;
-        break;
-    }
-    if (dp == 1 && j.mark_face < 0) s += " (underneath piece 1: do this before gluing piece 1 onto the book page)";
-    at_part[std::max(cp, dp)].push_back(s);
-  }
-  for (int id : layouter.taped) {
-    const Hinge& h = m.hinges[id];
-    const int pa = layouter.part_of[h.patches[0]], pb = layouter.part_of[h.patches[1]];
-    at_part[std::max(pa, pb)].push_back("tape the edges of piece " + std::to_string(std::min(pa, pb)) + " and piece " +
-                                        std::to_string(std::max(pa, pb)) + " together along their hinge (" +
-                                        fmt((h.line[1] - h.line[0]).norm()) + " mm, too short for a glue tab)");
-  }
-  for (const auto& [patch, host] : layouter.butted) {
-    const int pa = layouter.part_of[patch], pb = layouter.part_of[host];
-    at_part[std::max(pa, pb)].push_back(
-        pb == 1 ? "glue piece " + std::to_string(pa) + " flat onto the book page, its edge against the edge of piece 1"
-                : "tape piece " + std::to_string(pa) + " to piece " + std::to_string(pb) +
-                      " edge to edge, flat (no room for a glue tab)");
-  }
+  bp.ground_on_page = m.patches[ground].polygon;
   bp.taped_hinges = layouter.taped;
-  std::map<int, std::vector<std::string>> slides;
-  for (const Slit& s : m.slits)
-    slides[std::max(layouter.part_of[s.slide_patch], layouter.part_of[s.patch])].push_back(
-        "thread the free end of piece " + std::to_string(layouter.part_of[s.slide_patch]) + " through its slit in piece " +
-        std::to_string(layouter.part_of[s.patch]));
-  step("1. Piece 1 is the ground: glue it onto the book page (" + fmt(bp.book_width_mm, 0) + " x " +
-       fmt(bp.book_height_mm, 0) + " mm) as the diagram shows, its box " + fmt(ground_box.min().x() + 0.5 * bp.book_width_mm) +
-       " mm from the page's left edge and " + fmt(ground_box.min().y() + 0.5 * bp.book_height_mm) +
-       " mm from its bottom edge, the page lying open and flat.");
-  for (size_t i = 1; i < order.size(); ++i) {
-    const int part = static_cast<int>(i) + 1;
-    std::string s = std::to_string(part) + ". Piece " + std::to_string(part) + " (" + layouter.patch_name(order[i]) + "):";
-    std::vector<std::string> actions = at_part[part];
-    for (const std::string& t : slides[part]) actions.push_back(t);
-    for (size_t k = 0; k < actions.size(); ++k) s += (k ? "; " : " ") + actions[k];
-    if (actions.empty()) s += " nothing joins it yet.";
-    else s += ".";
-    step(s);
-  }
-  bool has_tab = false;
-  for (const Patch& p : m.patches) has_tab = has_tab || p.role == PatchRole::Tab;
-  if (has_tab) {
-    std::string parts;
-    for (size_t i = 0; i < order.size(); ++i)
-      if (m.patches[order[i]].role == PatchRole::Tab) parts += (parts.empty() ? "" : ", ") + std::to_string(i + 1);
-    step("The pull-tab is pieces " + parts + ": with the book open, push and pull its handle to transform the pop-up.");
-  }
-  // Pages of lines; the first also holds the title and the diagram.
-  const double text_height = height - bp.assembly_title_mm;
-  const size_t first_lines =
-      static_cast<size_t>(std::max(1.0, (text_height - bp.assembly_diagram_mm) / bp.assembly_line_mm));
-  const size_t later_lines = static_cast<size_t>(std::max(1.0, text_height / bp.assembly_line_mm));
-  for (size_t at = 0; at < text.size();) {
-    const size_t take = std::min(text.size() - at, bp.assembly_pages.empty() ? first_lines : later_lines);
-    bp.assembly_pages.emplace_back(text.begin() + static_cast<long>(at), text.begin() + static_cast<long>(at + take));
-    at += take;
-  }
+  write_steps(bp, layouter, order, ground, below, deepest);
+  paginate(bp, height);
   return bp;
 }
 

@@ -131,6 +131,13 @@ class Builder {
     m_.hinges.push_back(hinge);
   }
 
+  void check_working_hinge(int node, const std::string& name, const Vec2& a, const Vec2& b) const {
+    const double length = (b - a).norm();
+    if (length < options_.min_hinge_mm)
+      fail(node, name + " is " + fmt(length) + " mm long: a working hinge needs at least " +
+                     fmt(options_.min_hinge_mm) + " mm of crease to hold its axis");
+  }
+
   // Reads 8 positions (start, end per hinge), each hinge's start before its end.
   std::array<std::array<double, 2>, 4> segments(int node, const std::vector<double>& p, size_t first,
                                                 bool radii) const {
@@ -178,7 +185,11 @@ class Builder {
       const PatchRole patch_role = (role == PatchRole::Mechanism && node == 0 && i == 0) ? PatchRole::Ground : role;
       ids[i] = add_patch(patch_role, node, i + 1, quad, bar.bodies[i], glued);
     }
-    for (int k = 0; k < 4; ++k) add_hinge(ids[k], ids[(k + 1) % 4], starts[k], ends[k], node, k + 1);
+    for (int k = 0; k < 4; ++k) {
+      const bool on_parent_hinge = k == 0 && t1_glued_to >= 0 && t2_glued_to >= 0;
+      if (!on_parent_hinge) check_working_hinge(node, "hinge h" + std::to_string(k + 1), starts[k], ends[k]);
+      add_hinge(ids[k], ids[(k + 1) % 4], starts[k], ends[k], node, k + 1);
+    }
     if (t1_glued_to >= 0) glue_side_from_.push_back({ids[0], ids[1]});
     if (t2_glued_to >= 0) glue_side_from_.push_back({ids[1], ids[0]});
     bar.node = node;
@@ -377,6 +388,7 @@ class Builder {
     slider.body = m_.body_count++;
     const Polygon2 rectangle{a, b, b + length * slider.towards_slit, a + length * slider.towards_slit};
     slider.patch = add_patch(PatchRole::Slide, node, 0, rectangle, slider.body, -1);
+    check_working_hinge(node, "the slide patch's hinge", a, b);
     add_hinge(hinge_patch, slider.patch, a, b, node, 0);
     Slit slit;
     slit.patch = slit_patch;

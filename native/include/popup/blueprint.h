@@ -9,7 +9,10 @@
 //     its reverse. Folded there and glued blank side to blank side, it shows
 //     both faces with no duplex printing.
 //   - The ground patch is the book page: it is printed front only, to be glued
-//     onto the page where the assembly page's diagram shows.
+//     onto the page where the assembly page's diagram shows. A design with
+//     parts that swing below its ground (solved without ground collision) is
+//     built free-standing instead: its ground is glued onto nothing, and the
+//     assembly page says so.
 //   - A hinge becomes a trapezoidal glue tab on one of its two patches,
 //     creased along the hinge (a valley fold) and glued onto the other patch
 //     at the mark with the same label. The tab hangs on the half of the piece
@@ -21,17 +24,24 @@
 //     tab instead, pushed through a slit in the host for an opposite hinge
 //     linkage, where the child's plane crosses the parent's.
 //   - A hinge between two glued patches whose hosts are hinged together is
-//     made by those hosts: it needs no tab. One too short for any tab is taped.
+//     made by those hosts: it needs no tab. One with no room for a tab at
+//     least CraftLimits::min_tab_depth_mm deep is taped.
+//   - No glue closes a slit: tabs keep clear of every slit on the piece they
+//     are glued onto, and a glued area is cut back from the slits it covers
+//     (refused, with the reason, when too little of it is left).
 //   - A patch whose doubled piece fits no sheet, or that has no free edge to
 //     fold on, is printed with its reverse beside it, apart, to glue on by eye.
 //   - Slide patches pass through slits cut at least as long as the slide
 //     patch is wide, plus clearance at each end.
-// Part numbers follow the gluing order from the ground up.
+// Part numbers follow the building order (blueprint_assembly): the ground,
+// then pieces glued under it, then each piece once one it joins is on, a
+// piece glued over another's glue area after that one.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "popup/craft_limits.h"
 #include "popup/design_file.h"
 
 namespace popup {
@@ -52,6 +62,8 @@ struct BlueprintOptions {
   int dpi = 300;                   // printed textures are resampled to at most this
   // Where the design's texture paths are relative to (its file's folder).
   std::string texture_directory;
+  // The smallest tab, strip, hole and text a person can make and read.
+  CraftLimits craft;
 
   void validate() const;  // throws popup::Error naming the option
 };
@@ -138,6 +150,21 @@ struct BlueprintPage {
   std::vector<Piece> pieces;
 };
 
+// One step of the build, in the order it can be done.
+struct AssemblyStep {
+  int part = 0;                     // the piece this step puts on; 0 for none
+  bool ground_onto_page = false;    // the ground (with what is under it) goes onto the book page
+  std::vector<std::string> joints;  // labels of the tabs and glue areas joined in this step
+  std::vector<int> threaded;        // slide pieces threaded through their slits in this step
+  std::string text;                 // as printed, with its number
+};
+
+// Something a person could not cut, fold or glue as printed (CraftLimits).
+struct CraftProblem {
+  int part = 0;
+  std::string message;
+};
+
 struct Blueprint {
   Paper paper = Paper::A4;
   double width_mm = 0, height_mm = 0, margin_mm = 0, footer_mm = 0;
@@ -147,8 +174,14 @@ struct Blueprint {
   // origin at the page centre, y up).
   double book_width_mm = 0, book_height_mm = 0;
   Polygon2 ground_on_page;
-  // Hinges too short for a glue tab: the assembly pages say to tape them.
+  // No page under the ground: parts swing below it (see the header comment).
+  bool free_standing = false;
+  // Hinges with no room for a glue tab: the assembly pages say to tape them.
   std::vector<int> taped_hinges;
+  std::vector<AssemblyStep> steps;
+  // Narrow strips, small holes and self-touching outlines in the pieces.
+  std::vector<CraftProblem> craft_problems;
+  double min_text_mm = 2.0;
   // The assembly instructions, already split into printed pages of lines:
   // a title, then (first page only) the book-page diagram, then the lines.
   std::vector<std::vector<std::string>> assembly_pages;
@@ -158,6 +191,9 @@ struct Blueprint {
   int piece_count() const;
   // The printable area for pieces: inside the margins, above the footer.
   Eigen::AlignedBox2d printable() const;
+  // The paper of the pieces (faces and tabs) over the printable area of the
+  // sheets: how full they are, 0..1.
+  double fill() const;
 };
 
 Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options = {});

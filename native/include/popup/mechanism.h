@@ -2,11 +2,13 @@
 // layout, the rigid bodies they form, and the kinematic steps that pose them.
 // Building checks the validity of the parameters (degenerate patches, the VM
 // angle equalities, the slide constraints, patches on one side of their
-// hinge lines, gluing) and throws popup::Error naming the node and the rule.
+// hinge lines, gluing, working hinges at least CraftLimits::min_hinge_mm
+// long) and throws popup::Error naming the node and the rule.
 #pragma once
 
 #include <vector>
 
+#include "popup/craft_limits.h"
 #include "popup/geometry.h"
 #include "popup/linkage_tree.h"
 #include "popup/patch.h"
@@ -17,6 +19,10 @@ struct BuildOptions {
   double min_patch_area_mm2 = 1.0;
   double min_edge_mm = 0.5;
   double slit_margin_mm = 0.5;  // slits are this much longer at each end
+  // A hinge that carries motion (every hinge but a child's first, which lies
+  // on its parent's hinge between two glued patches) must be at least this
+  // long: a shorter one cannot hold an axis in paper.
+  double min_hinge_mm = CraftLimits{}.min_hinge_mm;
   // Samples of the motion used to check the slide and V-fold constraints.
   int constraint_samples = 181;
   // Off: only the flat layout (geometry rules), no motion-wide constraints;
