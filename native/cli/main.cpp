@@ -335,7 +335,12 @@ int blueprint_command(int argc, char** argv) {
   const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
   std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "
             << bp.pages.size() << " " << popup::to_string(options.paper) << " sheets and " << bp.assembly_pages.size()
-            << " assembly page" << (bp.assembly_pages.size() == 1 ? "" : "s") << " (" << bp.page_count() << " pages)\n";
+            << " assembly page" << (bp.assembly_pages.size() == 1 ? "" : "s") << " (" << bp.page_count() << " pages), "
+            << std::lround(100.0 * bp.fill()) << "% of the sheets' printable area is paper\n";
+  if (bp.free_standing)
+    std::cout << "the pop-up stands free: parts swing below its ground, so the steps glue it onto no page "
+                 "(solve with ground collision, the default, for one to glue into a book)\n";
+  for (const popup::CraftProblem& problem : bp.craft_problems) std::cerr << "warning: " << problem.message << "\n";
   return 0;
 }
 

@@ -179,6 +179,13 @@ py::dict blueprint(const std::string& design_path, const std::string& pdf_path, 
   d["pieces"] = bp.piece_count();
   d["sheets"] = bp.pages.size();
   d["assembly_pages"] = bp.assembly_pages.size();
+  d["fill"] = bp.fill();
+  d["free_standing"] = bp.free_standing;
+  py::list steps, problems;
+  for (const popup::AssemblyStep& step : bp.steps) steps.append(step.text);
+  for (const popup::CraftProblem& problem : bp.craft_problems) problems.append(problem.message);
+  d["steps"] = steps;
+  d["craft_problems"] = problems;
   d["paper"] = popup::to_string(bp.paper);
   d["pdf"] = pdf_path;
   d["svg"] = svg_path;
@@ -219,7 +226,7 @@ PYBIND11_MODULE(_popup_native, m) {
   m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",
         py::arg("paper") = "a4", py::arg("dpi") = 300,
         "Writes the printable blueprint of a design file (PDF, and SVG when svg_path is given); returns "
-        "{pages, pieces, sheets, assembly_pages, paper, pdf, svg}.");
+        "{pages, pieces, sheets, assembly_pages, fill, free_standing, steps, craft_problems, paper, pdf, svg}.");
   m.def("gpu_unavailable_reason", &popup::gpu_unavailable_reason,
         "Empty when solve(device='cuda') can use a GPU; otherwise why not, for the user.");
   m.def("load_pattern", &load_pattern, py::arg("path"), "Loads a picture and returns its shape analysis.");

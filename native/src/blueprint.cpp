@@ -221,15 +221,15 @@ Polygon2 fit_tab(const Vec2& a, const Vec2& b, const Vec2& normal, const Polygon
                  double min_depth, double angle, const std::vector<Segment>& slits, double slit_clearance,
                  double extra_depth = 0.0) {
   const double length = (b - a).norm();
-  for (double d : {depth, 0.5 * (depth + min_depth), min_depth}) {
-    for (double inset : {0.12, 0.2, 0.3, 0.4}) {
-      const double in = std::min(inset * length, 25.0 * inset);  // short ends on long hinges
-      const double top = length - 2 * in - 2 * (d + extra_depth) / std::tan(angle);
-      if (top < 0.15 * length) continue;
-      Polygon2 tab = trapezoid(a, b, normal, d + extra_depth, angle, in);
-      if (polygon_inside(tab, host) && clear_of_all(tab, slits, slit_clearance)) return tab;
-    }
-  }
+  for (double d : {depth, 0.5 * (depth + min_depth), min_depth})
+    for (double slant : {angle, std::max(angle, deg2rad(78.0))})  // steeper sides on a short base
+      for (double inset : {0.12, 0.2, 0.3, 0.4}) {
+        const double in = std::min(inset * length, 25.0 * inset);  // short ends on long hinges
+        const double top = length - 2 * in - 2 * (d + extra_depth) / std::tan(slant);
+        if (top < 0.15 * length) continue;
+        Polygon2 tab = trapezoid(a, b, normal, d + extra_depth, slant, in);
+        if (polygon_inside(tab, host) && clear_of_all(tab, slits, slit_clearance)) return tab;
+      }
   return {};
 }
 
@@ -629,10 +629,10 @@ struct Layouter {
           piece.flap_edges.push_back(tab.base);
       }
       if (j.carrier == patch && j.kind == Joint::GlueArea)
-        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, two_sided));
+        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, two_sided, true));
       if (j.destination == patch) {
-        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, two_sided));
-        if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, two_sided);
+        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, two_sided, false));
+        if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, two_sided, j.label);
       }
     }
     for (const Slit& s : m.slits)
@@ -642,9 +642,10 @@ struct Layouter {
 
   template <typename Half>
   static GlueMark mark(const std::string& label, const Polygon2& region, int face, int from_part, const Half& half,
-                       bool two_sided) {
+                       bool two_sided, bool own) {
     GlueMark g;
     g.label = label;
+    g.own = own;
     g.outline = mapped(half(face), region);
     g.from_part = from_part;
     g.underneath = face < 0 && !two_sided;
@@ -654,10 +655,10 @@ struct Layouter {
   // A cut through both layers: drawn on both halves, which meet when folded.
   template <typename Half>
   static void add_slit(Piece& piece, const Segment& flat, int slide_patch, double needed, const Half& half,
-                       bool two_sided) {
+                       bool two_sided, const std::string& tab_label = "") {
     for (int face : {1, -1}) {
       if (face < 0 && !two_sided) break;
-      piece.slits.push_back({mapped(half(face), flat), slide_patch, needed});
+      piece.slits.push_back({mapped(half(face), flat), slide_patch, needed, tab_label});
     }
   }
 
@@ -1053,11 +1054,11 @@ void attach_textures(Piece& piece, const nlohmann::json& textures, const std::st
 namespace {
 
 // How far below its ground the design swings (mm, 0 when nothing does), and
-// the patch that goes deepest. Solved with ground collision it cannot.
+// the patch that goes deepest. Checked whatever the design's options say:
+// an edited design may no longer keep above its page.
 double depth_below_ground(const Design& design, int& deepest) {
   deepest = -1;
   const Mechanism& m = design.mechanism;
-  if (design.ground_collision()) return 0.0;
   CollisionOptions check;
   check.ground_collision = true;
   check.require_step_bound = false;

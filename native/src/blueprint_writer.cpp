@@ -329,20 +329,47 @@ Vec2 centre_of(const Polygon2& polygon) {
   return c / (3.0 * area);
 }
 
-// A label size that fits inside the polygon's smaller extent.
-double label_size(const Polygon2& polygon, double largest) {
+// A label size that fits inside the polygon's smaller extent, never under
+// the smallest text a person reads on paper.
+double label_size(const Polygon2& polygon, double largest, double smallest) {
   Eigen::AlignedBox2d box;
   for (const Vec2& v : polygon) box.extend(v);
-  return std::clamp(0.45 * box.sizes().minCoeff(), 1.5, largest);
+  return std::clamp(0.45 * box.sizes().minCoeff(), smallest, std::max(smallest, largest));
+}
+
+// Where to centre a label of `half` extents over its glue area: the point of
+// the area farthest inside it that keeps the label off labels already
+// placed and, where it can, off the other areas (overlapping areas would
+// otherwise crowd their labels into one spot).
+Vec2 label_spot(const Polygon2& area, const Vec2& half, const std::vector<Polygon2>& others,
+                const std::vector<Eigen::AlignedBox2d>& taken) {
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : area) box.extend(v);
+  const double step = std::max(0.5, box.sizes().maxCoeff() / 40.0);
+  Vec2 best = centre_of(area);
+  double best_score = -1e300;
+  for (double x = box.min().x() + 0.5 * step; x < box.max().x(); x += step)
+    for (double y = box.min().y() + 0.5 * step; y < box.max().y(); y += step) {
+      const Vec2 p(x, y);
+      if (!contains(area, p)) continue;
+      const Eigen::AlignedBox2d label(p - half, p + half);
+      double score = std::min(distance_to_boundary(area, p), half.y() * 2.0);
+      for (const Eigen::AlignedBox2d& t : taken)
+        if (t.intersects(label)) score -= 1000.0;
+      for (const Polygon2& other : others)
+        if (contains(other, p)) score -= 10.0;
+      if (score > best_score) best_score = score, best = p;
+    }
+  return best;
 }
 
 // The caption above a piece is cut away with the waste; its part number
 // stays on blank faces and on its tabs.
-void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
+void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double min_text) {
   const std::string part = std::to_string(piece.part);
   for (const PieceFace& face : piece.faces) {
     if (face.texture.empty()) {
-      const double size = std::clamp(label_size(face.outline, 8.0), 3.0, 8.0);
+      const double size = std::clamp(label_size(face.outline, 8.0, min_text), 3.0, 8.0);
       canvas.text(centre_of(face.outline) + Vec2(0, 0.35 * size), part, size, 0.5, true, kFaint);
       continue;
     }
@@ -360,13 +387,19 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
       const cv::Mat& image = textures.get(tab, piece.part, pixel_to_flat);
       canvas.image(image, tab.from_destination * pixel_to_flat, tab.outline);
     }
-    const double size = label_size(tab.outline, 3.0);
+    // The tab names where it goes: its label and the piece it is glued onto.
+    const double size = label_size(tab.outline, 3.0, min_text);
+    const std::string onto = "onto " + std::to_string(tab.destination_part);
     Eigen::AlignedBox2d box;
     for (const Vec2& v : tab.outline) box.extend(v);
-    const bool room = box.sizes().minCoeff() >= 6.0;
-    const Vec2 at = centre_of(tab.outline) + Vec2(0, room ? 0.0 : 0.35 * size);
-    canvas.text(at, tab.label, size, 0.5, true, kGrey);
-    if (room) canvas.text(at + Vec2(0, 0.75 * size + 0.4), "piece " + part, 0.65 * size, 0.5, false, kGrey);
+    const bool two_lines = box.sizes().minCoeff() >= 2.0 * size + 1.0;
+    const Vec2 at = centre_of(tab.outline) + Vec2(0, two_lines ? -0.1 * size : 0.35 * size);
+    if (two_lines) {
+      canvas.text(at, tab.label, size, 0.5, true, kGrey);
+      canvas.text(at + Vec2(0, 0.9 * size + 0.3), onto, std::max(min_text, 0.8 * size), 0.5, false, kGrey);
+    } else {
+      canvas.text(at, tab.label + " " + onto, size, 0.5, true, kGrey);
+    }
   }
   for (const GlueMark& mark : piece.marks) {
     Style s;
@@ -377,19 +410,16 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures) {
     if (mark.underneath) s.dash = std::vector<double>{1.0, 1.0};
     canvas.path(Layer::Print, mark.outline, true, s);
   }
-  // Labels over every area, moved down past each other where areas overlap.
+  // A label over every area, each in a spot of its own where areas overlap.
   std::vector<Eigen::AlignedBox2d> taken;
   for (const GlueMark& mark : piece.marks) {
-    const double size = label_size(mark.outline, 3.0);
+    const double size = label_size(mark.outline, 3.0, min_text);
     const std::string label = mark.label + (mark.underneath ? " under" : "");
     const Vec2 half(0.32 * size * static_cast<double>(label.size()), 0.5 * size);
-    Vec2 at = centre_of(mark.outline);
-    for (int tries = 0; tries < 8; ++tries) {
-      bool clear = true;
-      for (const Eigen::AlignedBox2d& box : taken) clear = clear && !box.intersects(Eigen::AlignedBox2d(at - half, at + half));
-      if (clear) break;
-      at.y() += 1.2 * size;
-    }
+    std::vector<Polygon2> others;
+    for (const GlueMark& other : piece.marks)
+      if (&other != &mark) others.push_back(other.outline);
+    const Vec2 at = label_spot(mark.outline, half, others, taken);
     taken.emplace_back(at - half, at + half);
     canvas.text(at + Vec2(0, 0.35 * size), label, size, 0.5, true, kBlack);
   }
@@ -493,7 +523,7 @@ void draw_sheets(Canvas& canvas, const Blueprint& bp, const std::string& title, 
   for (const BlueprintPage& page : bp.pages) {
     if (sheet) canvas.next_page();
     ++sheet;
-    for (const Piece& piece : page.pieces) draw_piece(canvas, piece, textures);
+    for (const Piece& piece : page.pieces) draw_piece(canvas, piece, textures, bp.min_text_mm);
     draw_footer(canvas, bp, sheet, title);
   }
   if (!assembly) return;
@@ -503,7 +533,7 @@ void draw_sheets(Canvas& canvas, const Blueprint& bp, const std::string& title, 
     double y = bp.margin_mm + 6.0;
     canvas.text({bp.margin_mm, y}, "Assembly: " + title + (k ? " (continued)" : ""), 5.0, 0.0, true, kBlack);
     y = bp.margin_mm + bp.assembly_title_mm;
-    if (k == 0) {
+    if (k == 0 && bp.assembly_diagram_mm > 0) {
       draw_diagram(canvas, bp, {bp.margin_mm + 0.5 * (bp.width_mm - 2 * bp.margin_mm - bp.assembly_diagram_mm + 10), y},
                    bp.assembly_diagram_mm - 10);
       y += bp.assembly_diagram_mm;

@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "popup/blueprint.h"
+#include "popup/collision.h"
 #include "popup/motion.h"
 #include "support.h"
 
@@ -20,16 +22,24 @@ struct Case {
   bool fixture = false;  // tests/fixtures/designs rather than an example
 };
 
-// Every example, and solved designs that stretch the layout: one with hinges
-// too short for tabs, one with pieces too big to fold in one, one whose
-// ground is a 2 mm sliver with no room for the pull-tab's tab, and a refined
-// one (non-convex patches, one holding a slide's slit).
+// Every example, and solved designs that stretch the layout: one with pieces
+// too big to fold in one, one whose ground is a 2 mm sliver with no room for
+// the pull-tab's tab, a refined one (non-convex patches, one holding a
+// slide's slit), and the bench pairs as `popup-book solve` makes them with
+// its defaults (stored without their derived geometry).
+constexpr const char* kSolved[] = {"solved_car_robot",      "solved_balloon_rocket", "solved_egg_chick",
+                                   "solved_caterpillar_butterfly", "solved_disk_triangle", "solved_square_disk",
+                                   "solved_square_triangle"};
+
+bool solved(const std::string& name) { return name.rfind("solved_", 0) == 0; }
+
 std::vector<Case> cases() {
   std::vector<Case> out;
   for (Paper paper : {Paper::A4, Paper::Letter}) {
     for (const std::string& name : testing::example_names()) out.push_back({name, paper});
-    for (const char* name : {"blueprint_tiny_hinges", "blueprint_unfoldable", "blueprint_sliver_ground", "blueprint_refined"})
+    for (const char* name : {"blueprint_unfoldable", "blueprint_sliver_ground", "blueprint_refined", "under_page"})
       out.push_back({name, paper, true});
+    for (const char* name : kSolved) out.push_back({name, paper, true});
   }
   return out;
 }
@@ -241,9 +251,6 @@ TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
   if (!GetParam().fixture) {
     EXPECT_TRUE(blueprint.taped_hinges.empty());
   }
-  if (GetParam().design == "blueprint_tiny_hinges") {
-    EXPECT_FALSE(blueprint.taped_hinges.empty());
-  }
   for (int id : blueprint.taped_hinges) EXPECT_EQ(hinges_with_tabs.count(id), 0u);
   for (const Hinge& h : m.hinges) {
     if (hinges_with_tabs.count(h.id) ||
@@ -349,7 +356,170 @@ TEST_P(BlueprintLayout, NothingOverlapsAndAllIsInsideTheMargins) {
   }
 }
 
+// True when some point of the segment (sampled every 0.1 mm) lies inside the polygon.
+bool covers(const Polygon2& polygon, const Segment& s) {
+  const int n = std::max(2, static_cast<int>(s.length() / 0.1));
+  for (int i = 0; i <= n; ++i)
+    if (contains(polygon, s.a + (s.b - s.a) * (static_cast<double>(i) / n))) return true;
+  return false;
+}
+
+// Walks the assembly steps in their order against the sheets and the design:
+// every piece put on once, each joint made when both its pieces are on,
+// each slide threaded when both are on and its slit is not glued over, the
+// ground onto the page only after everything glued under it, and only when
+// nothing swings below the page.
+TEST_P(BlueprintLayout, TheStepsCanBeDoneInTheirOrder) {
+  // The pieces each label joins, from the sheets: tabs and the areas they find.
+  std::map<std::string, std::set<int>> joins;
+  std::set<std::string> under_ground;
+  for (const Piece* piece : pieces) {
+    for (const GlueTab& tab : piece->tabs) joins[tab.label].insert({piece->part, tab.destination_part});
+    for (const GlueMark& mark : piece->marks) {
+      joins[mark.label].insert({piece->part, mark.from_part});
+      if (piece->part == 1 && mark.underneath) under_ground.insert(mark.label);
+    }
+  }
+  std::set<int> placed;
+  std::set<std::string> made;
+  bool on_page = false;
+  int page_steps = 0;
+  ASSERT_FALSE(blueprint.steps.empty());
+  EXPECT_EQ(blueprint.steps.front().part, 1);
+  for (size_t i = 0; i < blueprint.steps.size(); ++i) {
+    const AssemblyStep& step = blueprint.steps[i];
+    EXPECT_EQ(step.text.rfind(std::to_string(i + 1) + ". ", 0), 0u) << step.text;
+    if (step.part > 0) EXPECT_TRUE(placed.insert(step.part).second) << "piece " << step.part << " put on twice";
+    for (const std::string& label : step.joints) {
+      EXPECT_TRUE(made.insert(label).second) << label << " made twice";
+      for (int part : joins[label]) EXPECT_TRUE(placed.count(part)) << label << " joins piece " << part << " before it is on";
+      EXPECT_FALSE(on_page && under_ground.count(label)) << label << " is glued under the ground after it is on the page";
+    }
+    for (int slide : step.threaded) {
+      EXPECT_TRUE(placed.count(slide));
+      for (const Piece* holder : pieces)
+        for (const SlitCut& slit : holder->slits) {
+          if (slit.slide_patch < 0 || !pieces_of_patch(slit.slide_patch).size() ||
+              pieces_of_patch(slit.slide_patch).front()->part != slide)
+            continue;
+          EXPECT_TRUE(placed.count(holder->part)) << "slit in piece " << holder->part;
+          for (const GlueMark& mark : holder->marks)
+            EXPECT_FALSE(covers(mark.outline, slit.line) && made.count(mark.label))
+                << "the slit for piece " << slide << " is glued over by " << mark.label;
+        }
+    }
+    if (step.ground_onto_page) {
+      ++page_steps;
+      on_page = true;
+      for (const std::string& label : under_ground) EXPECT_TRUE(made.count(label)) << label << " is under the ground";
+    }
+  }
+  EXPECT_EQ(static_cast<int>(placed.size()), blueprint.piece_count() > 0 ? static_cast<int>(design.mechanism.patches.size()) : 0);
+  for (const auto& [label, parts] : joins) EXPECT_TRUE(made.count(label)) << label << " is never made";
+  // The page is under the ground only when nothing goes below it.
+  CollisionOptions page;
+  page.ground_collision = true;
+  page.require_step_bound = false;
+  bool below = false;
+  for (const Collision& c : find_collisions(design.mechanism, page).collisions) below = below || c.patches[1] < 0;
+  EXPECT_EQ(blueprint.free_standing, below);
+  EXPECT_EQ(page_steps, below ? 0 : 1);
+  if (below) EXPECT_NE(blueprint.steps.front().text.find("stands free"), std::string::npos);
+  if (solved(GetParam().design)) EXPECT_FALSE(blueprint.free_standing);  // solved with ground collision
+}
+
+// Where two glue areas on one face of a piece overlap, the step that glues
+// the second says what it lies over.
+TEST_P(BlueprintLayout, StackedGlueAreasSayWhichLiesOnTop) {
+  std::map<std::string, std::string> step_of;
+  for (const AssemblyStep& step : blueprint.steps)
+    for (const std::string& label : step.joints) step_of[label] = step.text;
+  for (const Piece* piece : pieces)
+    for (size_t i = 0; i < piece->marks.size(); ++i)
+      for (size_t k = i + 1; k < piece->marks.size(); ++k) {
+        const GlueMark &a = piece->marks[i], &b = piece->marks[k];
+        if (a.label == b.label || a.own || b.own || a.underneath != b.underneath ||
+            overlap_area(a.outline, b.outline) <= 1.5)
+          continue;
+        const bool b_later = std::stoi(b.label.substr(1)) > std::stoi(a.label.substr(1));
+        const GlueMark& later = b_later ? b : a;
+        const GlueMark& earlier = b_later ? a : b;
+        EXPECT_NE(step_of[later.label].find("over piece " + std::to_string(earlier.from_part) + " where " + later.label +
+                                            " and " + earlier.label + " overlap"),
+                  std::string::npos)
+            << step_of[later.label];
+      }
+}
+
+// No glue closes a slit: neither a glue area nor a tab glued onto the
+// piece (its mark) reaches a slit of that piece.
+TEST_P(BlueprintLayout, NoGlueCoversASlit) {
+  for (const Piece* piece : pieces)
+    for (const SlitCut& slit : piece->slits)
+      for (const GlueMark& mark : piece->marks) {
+        if (mark.label == slit.tab_label) continue;  // the tab through it, glued just beyond
+        EXPECT_FALSE(covers(mark.outline, slit.line)) << "piece " << piece->part << ": " << mark.label;
+        double gap = 1e300;
+        for (size_t i = 0; i < mark.outline.size(); ++i)
+          gap = std::min(gap, distance_to_segment(mark.outline[i], slit.line.a, slit.line.b));
+        EXPECT_GT(gap, 0.5) << "piece " << piece->part << ": " << mark.label << " comes within " << gap << " mm of a slit";
+      }
+}
+
+// Tabs are deep enough to hold (CraftLimits), and name the piece they are
+// glued onto, not their own.
+TEST_P(BlueprintLayout, TabsAreDeepEnoughAndNameWhereTheyGo) {
+  const CraftLimits craft;
+  for (const Piece* piece : pieces)
+    for (const GlueTab& tab : piece->tabs) {
+      double depth = 0.0;
+      for (const Vec2& v : tab.outline) depth = std::max(depth, distance_to_line(v, tab.base.a, tab.base.b));
+      EXPECT_GE(depth, craft.min_tab_depth_mm - 1e-6) << "piece " << piece->part << " tab " << tab.label;
+      EXPECT_NE(tab.destination_part, piece->part) << tab.label;
+    }
+}
+
+// Every hinge that carries motion in a solved design is long enough to hold
+// its axis: the search refuses shorter ones, so nothing is taped for it.
+TEST_P(BlueprintLayout, WorkingHingesAreLongEnough) {
+  if (!solved(GetParam().design)) return;
+  const Mechanism& m = design.mechanism;
+  for (const Hinge& h : m.hinges) {
+    const bool on_hosts_hinge = m.patches[h.patches[0]].glued_to >= 0 && m.patches[h.patches[1]].glued_to >= 0;
+    if (!on_hosts_hinge) EXPECT_GE((h.line[1] - h.line[0]).norm(), CraftLimits{}.min_hinge_mm - 1e-9) << "hinge " << h.id;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Examples, BlueprintLayout, ::testing::ValuesIn(cases()), case_name);
+
+TEST(Blueprint, AWorkingHingeShorterThanTheCraftMinimumIsRefused) {
+  const std::string message =
+      testing::error_message([] { read_design(testing::fixture_path("blueprint_tiny_hinges")); });
+  EXPECT_NE(message.find("mm long: a working hinge needs at least 8 mm"), std::string::npos) << message;
+  // The rule is the mechanism's: the same tree with h2 cut to 5 mm is refused, unless asked for less.
+  LinkageTree tree = testing::example("pm_root").tree;
+  std::vector<double>& p = tree.nodes[0].parameters;
+  p[7] = p[6] + 5.0;  // h2: start, end
+  EXPECT_NE(testing::error_message([&] { build_mechanism(tree); }).find("hinge h2 is 5 mm long"), std::string::npos)
+      << testing::error_message([&] { build_mechanism(tree); });
+  BuildOptions lenient;
+  lenient.min_hinge_mm = 4.0;
+  EXPECT_EQ(testing::error_message([&] { build_mechanism(tree, lenient); }), "");
+}
+
+TEST(Blueprint, ADesignThatSwingsBelowItsGroundStandsFree) {
+  const Blueprint bp = layout_blueprint(read_design(testing::fixture_path("under_page")));
+  EXPECT_TRUE(bp.free_standing);
+  std::string text;
+  for (const AssemblyStep& step : bp.steps) {
+    EXPECT_FALSE(step.ground_onto_page);
+    text += step.text + "\n";
+  }
+  EXPECT_NE(text.find("This pop-up stands free"), std::string::npos) << text;
+  EXPECT_NE(text.find("do not glue piece 1 onto a book page"), std::string::npos) << text;
+  EXPECT_EQ(text.find("glue piece 1 onto the book page"), std::string::npos) << text;
+  EXPECT_EQ(text.find("Glue piece 1 onto the book page"), std::string::npos) << text;
+}
 
 TEST(Blueprint, PiecesPackOnFewSheets) {
   // The pieces of every example fit on at most twice the sheets their boxes' area needs.

@@ -123,12 +123,14 @@ struct GlueMark {
   Polygon2 outline;
   int from_part = 0;
   bool underneath = false;  // on the face this sheet does not print (the ground's back)
+  bool own = false;         // this piece's own area, glued onto piece `from_part`
 };
 
 struct SlitCut {
   Segment line;
   int slide_patch = -1;  // -1: the slit a flat tab passes through (opposite linkage)
   double needed_mm = 0;  // the width of what passes through
+  std::string tab_label;  // the flat tab that passes through (slide_patch -1), glued just beyond it
 };
 
 struct Piece {
