@@ -3,6 +3,7 @@
 #include "popup/polygon_booleans.h"
 
 #include <algorithm>
+#include <bitset>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -287,6 +288,7 @@ void transform(Piece& piece, const Affine2& f) {
   for (GlueMark& g : piece.marks) g.outline = mapped(f, g.outline);
   for (SlitCut& s : piece.slits) s.line = mapped(f, s.line);
   for (Segment& s : piece.flap_edges) s = mapped(f, s);
+  for (Vec2& v : piece.registration) v = f(v);
   for (Polygon2& c : piece.cut) c = mapped(f, c);
   piece.caption_at = f(piece.caption_at);
 }
@@ -572,6 +574,19 @@ struct Layouter {
     return busy;
   }
 
+  // Two points well apart inside a patch: crosses there on its front and its
+  // reverse, printed apart, pierced and laid on each other, line the two up.
+  static std::vector<Vec2> registration_points(const Polygon2& polygon) {
+    std::vector<Vec2> centres;
+    for (const std::array<int, 3>& t : triangulate(polygon))
+      centres.push_back((polygon[t[0]] + polygon[t[1]] + polygon[t[2]]) / 3.0);
+    std::vector<Vec2> best{centres.front(), centres.front()};
+    for (const Vec2& a : centres)
+      for (const Vec2& b : centres)
+        if ((a - b).norm() > (best[0] - best[1]).norm()) best = {a, b};
+    return best;
+  }
+
   static constexpr int kSingle = -1;  // build_piece: front only (the ground)
   static constexpr int kApart = -2;   // build_piece: front and reverse side by side, apart
 
@@ -609,6 +624,11 @@ struct Layouter {
       std::reverse(outline.begin(), outline.end());
       piece.faces.push_back({-1, outline, back, "", Vec2::Zero(), Vec2::Zero()});
     }
+    if (fold_edge == kApart)
+      for (const Vec2& v : registration_points(p.polygon)) {
+        piece.registration.push_back(front(v));
+        piece.registration.push_back(back(v));
+      }
     auto half = [&](int face) { return face > 0 || !two_sided ? front : back; };
     for (const Joint& j : joints) {
       if (j.carrier == patch && j.kind != Joint::GlueArea) {
@@ -835,7 +855,7 @@ struct Layouter {
       for (const Vec2& v : points) turned.push_back(r(v));
       const Vec2 size = box_of(turned).sizes();
       const double w = std::max(size.x(), caption_width(piece)), h = size.y() + kCaptionMm + 1.5;
-      const bool ok = w <= width && h <= height;
+      const bool ok = w <= width - 1e-6 && h <= height - 1e-6;  // with room for rounding
       const double area = w * h * (size.x() >= size.y() ? 1.0 : 1.02);  // landscape breaks ties
       if ((ok && !fits) || (ok == fits && area < best_area - 1e-9)) {
         fits = ok;
@@ -950,63 +970,137 @@ struct Layouter {
         if (overlap_area(g.outline, outline) > kOverlapMm2) half.marks.push_back(g);
       for (const SlitCut& c : piece.slits)
         if (contains(outline, 0.5 * (c.line.a + c.line.b))) half.slits.push_back(c);
+      for (const Vec2& v : piece.registration)
+        if (contains(outline, v)) half.registration.push_back(v);
     }
     return halves;
   }
 };
 
-// First-fit decreasing-height shelf packing of the pieces' boxes, a piece
-// turned a quarter when only that fits a shelf.
-std::vector<BlueprintPage> pack(std::vector<Piece> pieces, const Eigen::AlignedBox2d& area, double gap) {
-  struct Shelf {
-    size_t page;
-    double y, height, x;
-  };
-  std::stable_sort(pieces.begin(), pieces.end(),
-                   [](const Piece& a, const Piece& b) { return a.bounds.sizes().y() > b.bounds.sizes().y() + 1e-9; });
-  std::vector<BlueprintPage> pages;
-  std::vector<Shelf> shelves;
-  std::vector<double> page_used;  // height used by shelves on each page
-  const double width = area.sizes().x(), height = area.sizes().y();
-  auto place = [&](Piece& piece, const Shelf& shelf) {
-    const Vec2 at(area.min().x() + shelf.x, area.min().y() + shelf.y);
-    transform(piece, translation(at));
-    piece.bounds = Eigen::AlignedBox2d(piece.bounds.min() + at, piece.bounds.max() + at);
-    pages[shelf.page].pieces.push_back(piece);
-  };
-  auto turned = [](const Piece& piece) {
-    Piece quarter = piece;
-    transform(quarter, rotation(0.5 * kPi));
-    settle(quarter);
-    return quarter;
-  };
-  for (Piece& piece : pieces) {
-    bool placed = false;
-    for (Shelf& shelf : shelves) {
-      for (const Piece& candidate : {piece, turned(piece)}) {
-        const Vec2 size = candidate.bounds.sizes();
-        if (shelf.x + size.x() > width + 1e-9 || size.y() > shelf.height + 1e-9) continue;
-        Piece fitted = candidate;
-        place(fitted, shelf);
-        shelf.x += size.x() + gap;
-        placed = true;
-        break;
+// Packing by the pieces' shapes, not their boxes: each sheet is a grid of
+// 1 mm cells, a piece marks every cell within half the gap (plus the cell's
+// half diagonal) of its paper or caption, and goes where its marks meet
+// none already taken, at any quarter turn, nearest the sheet's top-left
+// corner. Two pieces whose marks do not meet are at least the gap apart:
+// a point halfway between two closer points would lie in a cell both mark.
+constexpr double kCellMm = 1.0;
+constexpr int kMaxCells = 320;  // columns of a sheet grid (paper width plus padding)
+using CellRow = std::bitset<kMaxCells>;
+
+struct Footprint {
+  Vec2 size = Vec2::Zero();   // the piece's box, mm
+  int width = 0, height = 0;  // the same in whole cells
+  std::vector<CellRow> rows;  // height + 2 pad rows, width + 2 pad columns, box corner at (pad, pad)
+};
+
+// The caption above a piece, as a box of paper for the packing.
+Polygon2 caption_box(const Piece& piece) {
+  const Vec2 at = piece.caption_at;
+  const double w = caption_width(piece);
+  return {at + Vec2(0, -kCaptionMm), at + Vec2(w, -kCaptionMm), at + Vec2(w, 1.0), at + Vec2(0, 1.0)};
+}
+
+Footprint footprint(const Piece& piece, double reach, int pad) {
+  Footprint f;
+  const Vec2 size = piece.bounds.sizes();
+  f.size = size;
+  f.width = static_cast<int>(std::ceil(size.x() / kCellMm - 1e-9));
+  f.height = static_cast<int>(std::ceil(size.y() / kCellMm - 1e-9));
+  f.rows.assign(f.height + 2 * pad, CellRow());
+  std::vector<Polygon2> parts = paper_of(piece);
+  parts.push_back(caption_box(piece));
+  const Vec2 origin = piece.bounds.min();
+  for (const Polygon2& part : parts) {
+    Eigen::AlignedBox2d box;
+    for (const Vec2& v : part) box.extend(v - origin);
+    const int x0 = std::max(0, static_cast<int>(std::floor((box.min().x() - reach) / kCellMm)) + pad);
+    const int x1 = std::min(f.width + 2 * pad - 1, static_cast<int>(std::ceil((box.max().x() + reach) / kCellMm)) + pad);
+    const int y0 = std::max(0, static_cast<int>(std::floor((box.min().y() - reach) / kCellMm)) + pad);
+    const int y1 = std::min(f.height + 2 * pad - 1, static_cast<int>(std::ceil((box.max().y() + reach) / kCellMm)) + pad);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        if (f.rows[y][x]) continue;
+        const Vec2 centre = origin + kCellMm * Vec2(x - pad + 0.5, y - pad + 0.5);
+        if (contains(part, centre) || distance_to_boundary(part, centre) < reach) f.rows[y].set(x);
       }
-      if (placed) break;
+  }
+  return f;
+}
+
+struct SheetGrid {
+  Vec2 size = Vec2::Zero();   // the printable area, mm
+  int width = 0, height = 0, pad = 0;
+  std::vector<CellRow> rows;
+  SheetGrid(const Vec2& mm, int p)
+      : size(mm), width(static_cast<int>(std::ceil(mm.x() / kCellMm))), height(static_cast<int>(std::ceil(mm.y() / kCellMm))),
+        pad(p), rows(height + 2 * p + 1) {}
+
+  bool free_at(const Footprint& f, int x, int y) const {
+    for (size_t r = 0; r < f.rows.size(); ++r)
+      if ((rows[y + r] & (f.rows[r] << x)).any()) return false;
+    return true;
+  }
+  // The free place nearest the top-left corner (rows first), or false.
+  bool find(const Footprint& f, int& at_x, int& at_y) const {
+    // The piece's box inside the printable area (mm; its last cell may stick out of the grid's last).
+    for (int y = 0; y * kCellMm + f.size.y() <= size.y() - 1e-7; ++y)
+      for (int x = 0; x * kCellMm + f.size.x() <= size.x() - 1e-7; ++x)
+        if (free_at(f, x, y)) {
+          at_x = x, at_y = y;
+          return true;
+        }
+    return false;
+  }
+  void take(const Footprint& f, int x, int y) {
+    for (size_t r = 0; r < f.rows.size(); ++r) rows[y + r] |= f.rows[r] << x;
+  }
+};
+
+std::vector<BlueprintPage> pack(std::vector<Piece> pieces, const Eigen::AlignedBox2d& area, double gap) {
+  const double reach = 0.5 * gap + 0.5 * std::sqrt(2.0) * kCellMm;
+  const int pad = static_cast<int>(std::ceil(reach / kCellMm)) + 1;
+  if (std::ceil(area.sizes().x() / kCellMm) + 2 * pad + 1 > kMaxCells)
+    throw Error("blueprint: the paper is too wide to pack");
+  std::stable_sort(pieces.begin(), pieces.end(),
+                   [](const Piece& a, const Piece& b) { return a.bounds.volume() > b.bounds.volume() + 1e-9; });
+  std::vector<BlueprintPage> pages;
+  std::vector<SheetGrid> grids;
+  for (const Piece& piece : pieces) {
+    // The piece as oriented (its smallest box), and turned by each further quarter.
+    std::vector<Piece> turns{piece};
+    for (int k = 1; k < 4; ++k) {
+      Piece turned = turns.back();
+      transform(turned, rotation(0.5 * kPi));
+      settle(turned);
+      turns.push_back(turned);
     }
-    if (placed) continue;
-    const Vec2 size = piece.bounds.sizes();
-    size_t page = 0;
-    while (page < pages.size() && page_used[page] + size.y() > height + 1e-9) ++page;
-    if (page == pages.size()) {
-      pages.emplace_back();
-      page_used.push_back(0.0);
+    std::vector<Footprint> prints;
+    for (const Piece& t : turns) prints.push_back(footprint(t, reach, pad));
+    bool placed = false;
+    for (size_t page = 0; page <= grids.size() && !placed; ++page) {
+      if (page == grids.size()) {
+        grids.emplace_back(area.sizes(), pad);
+        pages.emplace_back();
+      }
+      int best = -1, best_x = 0, best_y = 0;
+      for (size_t k = 0; k < turns.size(); ++k) {
+        int x = 0, y = 0;
+        if (!grids[page].find(prints[k], x, y)) continue;
+        if (best < 0 || std::make_pair(y, x) < std::make_pair(best_y, best_x)) best = static_cast<int>(k), best_x = x, best_y = y;
+      }
+      if (best < 0) {
+        if (page + 1 == grids.size() && pages[page].pieces.empty())
+          throw Error("blueprint: piece " + std::to_string(piece.part) + " does not fit an empty sheet");
+        continue;
+      }
+      grids[page].take(prints[best], best_x, best_y);
+      Piece fitted = turns[best];
+      const Vec2 at = area.min() + kCellMm * Vec2(best_x, best_y) - fitted.bounds.min();
+      transform(fitted, translation(at));
+      fitted.bounds = Eigen::AlignedBox2d(fitted.bounds.min() + at, fitted.bounds.max() + at);
+      pages[page].pieces.push_back(fitted);
+      placed = true;
     }
-    Shelf shelf{page, page_used[page], size.y(), 0.0};
-    page_used[page] += size.y() + gap;
-    place(piece, shelf);
-    shelf.x = size.x() + gap;
-    shelves.push_back(shelf);
   }
   for (BlueprintPage& page : pages)
     std::sort(page.pieces.begin(), page.pieces.end(), [](const Piece& a, const Piece& b) { return a.part < b.part; });
@@ -1179,6 +1273,16 @@ void write_steps(Blueprint& bp, const Layouter& layouter, const std::vector<int>
   line("Cut every piece out along the solid black lines, and cut the slits (short black lines inside pieces).");
   line("Two-sided pieces: fold along the red dash-dot mountain line, blank sides together, and glue the two halves "
        "back to back. Then crease every glue tab along its blue dashed valley line.");
+  std::string apart;
+  for (const BlueprintPage& page : bp.pages)
+    for (const Piece& piece : page.pieces)
+      if (!piece.registration.empty() && apart.find(" " + std::to_string(piece.part) + ",") == std::string::npos)
+        apart += " " + std::to_string(piece.part) + ",";
+  if (!apart.empty()) {
+    apart.pop_back();
+    line("Pieces printed with their reverse apart (" + apart.substr(1) + "): cut out both halves, pierce the two small "
+         "crosses on each with a pin, and glue the halves blank side to blank side with the pin holes on each other.");
+  }
   line("A tab labelled A1 (\"onto 3\") is glued onto the grey area labelled A1 on piece 3. Glue on the tab's blank "
        "side, and keep glue off the slits. Do the steps in their order.");
   text.push_back("");

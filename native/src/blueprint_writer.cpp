@@ -423,6 +423,13 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double m
     taken.emplace_back(at - half, at + half);
     canvas.text(at + Vec2(0, 0.35 * size), label, size, 0.5, true, kBlack);
   }
+  for (const Vec2& v : piece.registration) {
+    Style s;
+    s.width = 0.25;
+    s.stroke = kBlack;
+    canvas.path(Layer::Print, {v - Vec2(2.5, 0), v + Vec2(2.5, 0)}, false, s);
+    canvas.path(Layer::Print, {v - Vec2(0, 2.5), v + Vec2(0, 2.5)}, false, s);
+  }
   for (const Segment& edge : piece.flap_edges) {
     Style s;
     s.width = 0.2;

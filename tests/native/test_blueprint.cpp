@@ -197,6 +197,34 @@ TEST_P(BlueprintLayout, TwoSidedPiecesFoldOnAMountainLineAlongAnEdge) {
   }
 }
 
+// A patch printed with its reverse apart carries crosses at the same two
+// points of the patch on both faces: pierced and laid on each other, they
+// line the faces up. A folded piece needs none.
+TEST_P(BlueprintLayout, FacesPrintedApartCarryRegistrationCrosses) {
+  for (const Patch& patch : design.mechanism.patches) {
+    std::vector<const Piece*> printed = pieces_of_patch(patch.id);
+    bool folded = false;
+    for (const Piece* piece : printed)
+      for (const FoldLine& fold : piece->folds) folded = folded || fold.kind == FoldKind::Mountain;
+    std::vector<std::pair<int, Vec2>> crosses;  // (face, point of the patch)
+    for (const Piece* piece : printed)
+      for (const Vec2& v : piece->registration)
+        for (const PieceFace& face : piece->faces)
+          if (contains(face.outline, v)) crosses.push_back({face.face, inverse(face.from_flat)(v)});
+    if (folded || patch.role == PatchRole::Ground) {
+      EXPECT_TRUE(crosses.empty()) << "patch " << patch.id;
+      continue;
+    }
+    ASSERT_EQ(crosses.size(), 4u) << "patch " << patch.id;
+    for (const auto& [face, point] : crosses) {
+      EXPECT_TRUE(contains(patch.polygon, point));
+      int twins = 0;
+      for (const auto& [other_face, other] : crosses) twins += other_face == -face && (other - point).norm() < 1e-6;
+      EXPECT_EQ(twins, 1) << "patch " << patch.id;
+    }
+  }
+}
+
 TEST_P(BlueprintLayout, EveryTabSitsOnItsHingeAndFindsItsMark) {
   const Mechanism& m = design.mechanism;
   std::set<int> hinges_with_tabs;

@@ -144,6 +144,9 @@ struct Piece {
   std::vector<SlitCut> slits;
   std::vector<Segment> flap_edges;  // where a flat tab leaves the piece (no fold)
   std::vector<Polygon2> cut;        // closed outlines to cut along
+  // Printed with its reverse apart: crosses at the same points of the patch
+  // on both faces, to line them up when gluing them back to back.
+  std::vector<Vec2> registration;
   Vec2 caption_at = Vec2::Zero();   // left end of the caption's baseline
   Eigen::AlignedBox2d bounds;       // everything above, with the caption
 };
