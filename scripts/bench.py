@@ -7,6 +7,7 @@ usage: bench.py POPUP_BOOK_BINARY OUT_DIR [--paper-limit S] [--cases a,b] [--pre
 import argparse
 import json
 import pathlib
+import re
 import subprocess
 import sys
 import time
@@ -58,7 +59,32 @@ def run_case(binary, out_dir, name, source, target, preset, paper_limit):
         "configuration": stats["configuration"],
         "check": "pass" if check.returncode == 0 else "FAIL",
     })
+    add_blueprint(binary, row, out)
     return row
+
+
+def add_blueprint(binary, row, design):
+    """Lays the design out on A4 (`popup-book blueprint`): its sheets and how
+    full they are (the pieces' paper over the sheets' printable area)."""
+    out = design.with_suffix(".pdf")
+    laid = subprocess.run([binary, "blueprint", str(design), "-o", str(out)], capture_output=True, text=True)
+    found = re.search(r"on (\d+) \w+ sheets.*?, (\d+)% of the sheets", laid.stdout)
+    if laid.returncode != 0 or not found:
+        row["blueprint_error"] = (laid.stderr.strip().splitlines() or ["no output"])[-1]
+        return
+    row["sheets"], row["fill"] = int(found.group(1)), int(found.group(2)) / 100.0
+    row["craft_warnings"] = sum(1 for line in laid.stderr.splitlines() if line.startswith("warning:"))
+
+
+def blueprint_table(rows):
+    head = f"{'case':<22} {'preset':<6} {'sheets':>6} {'fill':>5} {'warnings':>8}"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        if "sheets" in r:
+            lines.append(f"{r['case']:<22} {r['preset']:<6} {r['sheets']:6d} {100 * r['fill']:4.0f}% {r['craft_warnings']:8d}")
+        elif "blueprint_error" in r:
+            lines.append(f"{r['case']:<22} {r['preset']:<6}  blueprint error: {r['blueprint_error']}")
+    return "\n".join(lines)
 
 
 def table(rows):
@@ -108,6 +134,8 @@ def main():
             pair["fast"]["no_worse_than_paper"] = pair["fast"]["E"] <= pair["paper"]["E"] + 1e-9
     print()
     print(table(rows))
+    print()
+    print(blueprint_table(rows))
     worse = [r["case"] for r in rows if r.get("no_worse_than_paper") is False]
     if worse:
         print("fast is worse than paper on:", ", ".join(worse))
