@@ -92,7 +92,7 @@ constexpr const char* kPaintUsage =
     "OUT.json and the design, referencing them, to OUT.json.\n";
 
 constexpr const char* kBlueprintUsage =
-    "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N]\n"
+    "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N] [--duplex]\n"
     "\n"
     "Writes the printable blueprint: every patch at true scale, its front and\n"
     "reverse side by side to fold and glue back to back, glue tabs on the hinges\n"
@@ -100,7 +100,11 @@ constexpr const char* kBlueprintUsage =
     "on A4 (default) or Letter sheets with a scale bar on each; then the\n"
     "assembly pages. --svg also writes the sheets as SVG with separate cut, fold\n"
     "and print layers for cutting machines. Painted textures (popup-book paint)\n"
-    "are printed on the faces at up to N dots per inch (default 300).\n";
+    "are printed on the faces at up to N dots per inch (default 300).\n"
+    "--duplex prints every piece once, one layer thick: its front on the front\n"
+    "of the sheet and its reverse registered on the back (print double-sided,\n"
+    "flipping on the long edge), so nothing is folded and glued back to back.\n"
+    "A design whose parts swing below its ground gets a free-standing build.\n";
 
 struct UsageError {
   std::string message;
@@ -321,7 +325,7 @@ int paint_command(int argc, char** argv) {
 }
 
 int blueprint_command(int argc, char** argv) {
-  const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage);
+  const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage, {"--duplex"});
   if (args.positional.size() != 1) throw UsageError{"blueprint takes one design file"};
   const std::string out = output_path(args, "blueprint needs -o OUT.pdf");
   popup::BlueprintOptions options;
@@ -331,6 +335,7 @@ int blueprint_command(int argc, char** argv) {
     options.paper = popup::paper_from_string(paper);
   }
   if (args.flags.count("--dpi")) options.dpi = whole_number("--dpi", args.flags.at("--dpi"), 30, 1200);
+  options.duplex = args.flags.count("--duplex") > 0;
   const std::string svg = args.flags.count("--svg") ? args.flags.at("--svg") : "";
   const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
   std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "

@@ -165,10 +165,11 @@ int paint(const std::string& design_path, const std::string& out_path, double dp
 
 // Reads the design from its file so that its texture paths resolve.
 py::dict blueprint(const std::string& design_path, const std::string& pdf_path, const std::string& svg_path,
-                   const std::string& paper, int dpi) {
+                   const std::string& paper, int dpi, bool duplex) {
   popup::BlueprintOptions options;
   options.paper = popup::paper_from_string(paper);
   options.dpi = dpi;
+  options.duplex = duplex;
   popup::Blueprint bp;
   {
     py::gil_scoped_release release;
@@ -224,7 +225,7 @@ PYBIND11_MODULE(_popup_native, m) {
         "Paints both faces of every patch and the page; writes the PNGs beside out_path and the design\n"
         "with its textures there. Returns the number of face textures.");
   m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",
-        py::arg("paper") = "a4", py::arg("dpi") = 300,
+        py::arg("paper") = "a4", py::arg("dpi") = 300, py::arg("duplex") = false,
         "Writes the printable blueprint of a design file (PDF, and SVG when svg_path is given); returns "
         "{pages, pieces, sheets, assembly_pages, fill, free_standing, steps, craft_problems, paper, pdf, svg}.");
   m.def("gpu_unavailable_reason", &popup::gpu_unavailable_reason,

@@ -275,10 +275,11 @@ Eigen::AlignedBox2d box_of(const std::vector<Vec2>& points) {
 }
 
 void transform(Piece& piece, const Affine2& f) {
-  for (PieceFace& face : piece.faces) {
-    face.outline = mapped(f, face.outline);
-    face.from_flat = f * face.from_flat;
-  }
+  for (std::vector<PieceFace>* faces : {&piece.faces, &piece.back_side})
+    for (PieceFace& face : *faces) {
+      face.outline = mapped(f, face.outline);
+      face.from_flat = f * face.from_flat;
+    }
   for (GlueTab& t : piece.tabs) {
     t.outline = mapped(f, t.outline);
     t.base = mapped(f, t.base);
@@ -589,6 +590,7 @@ struct Layouter {
 
   static constexpr int kSingle = -1;  // build_piece: front only (the ground)
   static constexpr int kApart = -2;   // build_piece: front and reverse side by side, apart
+  static constexpr int kDuplex = -3;  // build_piece: one layer, its reverse on the sheet's other side
 
   // `fold_edge`: the patch edge the reverse is mirrored across, or kSingle, or kApart.
   Piece build_piece(int patch, int fold_edge) const {
@@ -600,7 +602,9 @@ struct Layouter {
     const Affine2 front = flat_to_sheet();
     piece.faces.push_back({1, mapped(front, p.polygon), front, "", Vec2::Zero(), Vec2::Zero()});
     Affine2 back;
-    const bool two_sided = fold_edge != kSingle;
+    const bool duplex = fold_edge == kDuplex;
+    const bool two_sided = fold_edge != kSingle && !duplex;
+    if (duplex) piece.back_side.push_back({-1, piece.faces.front().outline, front, "", Vec2::Zero(), Vec2::Zero()});
     if (fold_edge >= 0) {
       const Vec2 a = p.polygon[fold_edge], b = p.polygon[(fold_edge + 1) % p.polygon.size()];
       back = front * reflection(a, b);
@@ -642,6 +646,7 @@ struct Layouter {
         tab.destination_face = j.mark_face;
         tab.covers_face = j.kind != Joint::SlitTab;
         tab.from_destination = half(j.tab_half) * j.mark_to_tab;
+        tab.side = duplex ? j.tab_half : 1;
         piece.tabs.push_back(tab);
         if (j.kind == Joint::HingeTab)
           piece.folds.push_back({tab.base, FoldKind::Valley});
@@ -649,9 +654,9 @@ struct Layouter {
           piece.flap_edges.push_back(tab.base);
       }
       if (j.carrier == patch && j.kind == Joint::GlueArea)
-        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, two_sided, true));
+        piece.marks.push_back(mark(j.label, j.mark, j.carrier_face, part_of[j.destination], half, two_sided, true, duplex));
       if (j.destination == patch) {
-        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, two_sided, false));
+        piece.marks.push_back(mark(j.label, j.mark, j.mark_face, part_of[j.carrier], half, two_sided, false, duplex));
         if (j.kind == Joint::SlitTab) add_slit(piece, j.slit, -1, j.slit_needed, half, two_sided, j.label);
       }
     }
@@ -662,13 +667,14 @@ struct Layouter {
 
   template <typename Half>
   static GlueMark mark(const std::string& label, const Polygon2& region, int face, int from_part, const Half& half,
-                       bool two_sided, bool own) {
+                       bool two_sided, bool own, bool duplex) {
     GlueMark g;
     g.label = label;
     g.own = own;
+    g.side = duplex ? face : 1;
     g.outline = mapped(half(face), region);
     g.from_part = from_part;
-    g.underneath = face < 0 && !two_sided;
+    g.underneath = face < 0 && !two_sided && !duplex;
     return g;
   }
 
@@ -892,6 +898,14 @@ struct Layouter {
     const Patch& p = m.patches[patch];
     if (p.role == PatchRole::Ground) {
       Piece piece = build_piece(patch, kSingle);
+      cut_outline(piece);
+      orient(piece, width, height);
+      return {piece};
+    }
+    if (options.duplex) {
+      Piece piece = build_piece(patch, kDuplex);
+      if (self_overlaps(piece))
+        throw Error("blueprint: the glue tabs of " + piece_name(patch) + " overlap each other or its face");
       cut_outline(piece);
       orient(piece, width, height);
       return {piece};
@@ -1135,8 +1149,9 @@ void attach_textures(Piece& piece, const nlohmann::json& textures, const std::st
     if (path.is_relative() && !directory.empty()) path = std::filesystem::path(directory) / path;
     const Vec2 origin(t["origin"][0].get<double>(), t["origin"][1].get<double>());
     const Vec2 size(t["size"][0].get<double>(), t["size"][1].get<double>());
-    for (PieceFace& f : piece.faces)
-      if (patch == piece.patch && f.face == face) f.texture = path.string(), f.texture_origin = origin, f.texture_size = size;
+    for (std::vector<PieceFace>* faces : {&piece.faces, &piece.back_side})
+      for (PieceFace& f : *faces)
+        if (patch == piece.patch && f.face == face) f.texture = path.string(), f.texture_origin = origin, f.texture_size = size;
     for (GlueTab& tab : piece.tabs)
       if (tab.covers_face && patch == tab.destination_patch && face == tab.destination_face)
         tab.texture = path.string(), tab.texture_origin = origin, tab.texture_size = size;
@@ -1271,8 +1286,12 @@ void write_steps(Blueprint& bp, const Layouter& layouter, const std::vector<int>
   };
   line("Print at 100% (no 'fit to page'): the scale bar on every sheet must measure 50 mm.");
   line("Cut every piece out along the solid black lines, and cut the slits (short black lines inside pieces).");
-  line("Two-sided pieces: fold along the red dash-dot mountain line, blank sides together, and glue the two halves "
-       "back to back. Then crease every glue tab along its blue dashed valley line.");
+  if (bp.duplex)
+    line("Print double-sided, flipping on the long edge: held to the light, the crosses in the corners of each sheet "
+         "meet. Every piece is one layer, printed on both sides. Crease every glue tab along its blue dashed valley line.");
+  else
+    line("Two-sided pieces: fold along the red dash-dot mountain line, blank sides together, and glue the two halves "
+         "back to back. Then crease every glue tab along its blue dashed valley line.");
   std::string apart;
   for (const BlueprintPage& page : bp.pages)
     for (const Piece& piece : page.pieces)
@@ -1431,6 +1450,7 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
   bp.footer_mm = options.footer_mm;
   bp.dpi = options.dpi;
   bp.min_text_mm = options.craft.min_text_mm;
+  bp.duplex = options.duplex;
   bp.book_width_mm = design.page_width_mm;
   bp.book_height_mm = design.page_height_mm;
   const Eigen::AlignedBox2d area = bp.printable();

@@ -363,6 +363,10 @@ Vec2 label_spot(const Polygon2& area, const Vec2& half, const std::vector<Polygo
   return best;
 }
 
+void draw_tab_label(Canvas& canvas, const GlueTab& tab, const Polygon2& outline, double min_text);
+void draw_marks(Canvas& canvas, const std::vector<GlueMark>& all, int side, const Affine2& to_side, double min_text);
+void draw_piece_lines(Canvas& canvas, const Piece& piece);
+
 // The caption above a piece is cut away with the waste; its part number
 // stays on blank faces and on its tabs.
 void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double min_text) {
@@ -382,18 +386,27 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double m
     s.filled = true;
     s.fill = kTabFill;
     canvas.path(Layer::Print, tab.outline, true, s);
+    if (tab.side < 0) continue;  // its face is printed on the sheet's back (duplex)
     if (!tab.texture.empty()) {
       Affine2 pixel_to_flat;
       const cv::Mat& image = textures.get(tab, piece.part, pixel_to_flat);
       canvas.image(image, tab.from_destination * pixel_to_flat, tab.outline);
     }
-    // The tab names where it goes: its label and the piece it is glued onto.
-    const double size = label_size(tab.outline, 3.0, min_text);
+    draw_tab_label(canvas, tab, tab.outline, min_text);
+  }
+  draw_marks(canvas, piece.marks, 1, Affine2(), min_text);
+  draw_piece_lines(canvas, piece);
+}
+
+// The tab names where it goes: its label and the piece it is glued onto.
+void draw_tab_label(Canvas& canvas, const GlueTab& tab, const Polygon2& outline, double min_text) {
+  {
+    const double size = label_size(outline, 3.0, min_text);
     const std::string onto = "onto " + std::to_string(tab.destination_part);
     Eigen::AlignedBox2d box;
-    for (const Vec2& v : tab.outline) box.extend(v);
+    for (const Vec2& v : outline) box.extend(v);
     const bool two_lines = box.sizes().minCoeff() >= 2.0 * size + 1.0;
-    const Vec2 at = centre_of(tab.outline) + Vec2(0, two_lines ? -0.1 * size : 0.35 * size);
+    const Vec2 at = centre_of(outline) + Vec2(0, two_lines ? -0.1 * size : 0.35 * size);
     if (two_lines) {
       canvas.text(at, tab.label, size, 0.5, true, kGrey);
       canvas.text(at + Vec2(0, 0.9 * size + 0.3), onto, std::max(min_text, 0.8 * size), 0.5, false, kGrey);
@@ -401,7 +414,19 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double m
       canvas.text(at, tab.label + " " + onto, size, 0.5, true, kGrey);
     }
   }
-  for (const GlueMark& mark : piece.marks) {
+}
+
+// The glue areas printed on one side of the sheet (`side`), mapped there by `to_side`.
+void draw_marks(Canvas& canvas, const std::vector<GlueMark>& all, int side, const Affine2& to_side, double min_text) {
+  std::vector<GlueMark> marks;
+  for (const GlueMark& mark : all)
+    if (mark.side == side) {
+      marks.push_back(mark);
+      Polygon2 outline;
+      for (const Vec2& v : mark.outline) outline.push_back(to_side(v));
+      marks.back().outline = outline;
+    }
+  for (const GlueMark& mark : marks) {
     Style s;
     s.filled = !mark.underneath;
     s.fill = kGlue;
@@ -412,17 +437,21 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double m
   }
   // A label over every area, each in a spot of its own where areas overlap.
   std::vector<Eigen::AlignedBox2d> taken;
-  for (const GlueMark& mark : piece.marks) {
+  for (const GlueMark& mark : marks) {
     const double size = label_size(mark.outline, 3.0, min_text);
     const std::string label = mark.label + (mark.underneath ? " under" : "");
     const Vec2 half(0.32 * size * static_cast<double>(label.size()), 0.5 * size);
     std::vector<Polygon2> others;
-    for (const GlueMark& other : piece.marks)
+    for (const GlueMark& other : marks)
       if (&other != &mark) others.push_back(other.outline);
     const Vec2 at = label_spot(mark.outline, half, others, taken);
     taken.emplace_back(at - half, at + half);
     canvas.text(at + Vec2(0, 0.35 * size), label, size, 0.5, true, kBlack);
   }
+}
+
+// Registration crosses, flap edges, caption, folds, cuts and slits: the front side only.
+void draw_piece_lines(Canvas& canvas, const Piece& piece) {
   for (const Vec2& v : piece.registration) {
     Style s;
     s.width = 0.25;
@@ -458,6 +487,58 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double m
   Style slit;
   slit.width = 0.45;
   for (const SlitCut& s : piece.slits) canvas.path(Layer::Cut, {s.line.a, s.line.b}, false, slit);
+}
+
+// Duplex: what the back of the sheet shows behind a piece, mirrored across
+// the sheet's upright centre line (the paper turned over on its long edge).
+void draw_piece_back(Canvas& canvas, const Piece& piece, Textures& textures, double sheet_width, double min_text) {
+  Affine2 mirror;
+  mirror.linear << -1, 0, 0, 1;
+  mirror.offset = Vec2(sheet_width, 0);
+  auto at = [&](const Polygon2& polygon) {
+    Polygon2 out;
+    for (const Vec2& v : polygon) out.push_back(mirror(v));
+    return out;
+  };
+  for (const PieceFace& face : piece.back_side) {
+    const Polygon2 outline = at(face.outline);
+    if (face.texture.empty()) {
+      const double size = std::clamp(label_size(outline, 8.0, min_text), 3.0, 8.0);
+      canvas.text(centre_of(outline) + Vec2(0, 0.35 * size), std::to_string(piece.part), size, 0.5, true, kFaint);
+      continue;
+    }
+    Affine2 pixel_to_flat;
+    const cv::Mat& image = textures.get(face, piece.part, pixel_to_flat);
+    canvas.image(image, mirror * face.from_flat * pixel_to_flat, outline);
+  }
+  for (const GlueTab& tab : piece.tabs) {
+    if (tab.side > 0) continue;
+    const Polygon2 outline = at(tab.outline);
+    Style s;
+    s.filled = true;
+    s.fill = kTabFill;
+    canvas.path(Layer::Print, outline, true, s);
+    if (!tab.texture.empty()) {
+      Affine2 pixel_to_flat;
+      const cv::Mat& image = textures.get(tab, piece.part, pixel_to_flat);
+      canvas.image(image, mirror * tab.from_destination * pixel_to_flat, outline);
+    }
+    draw_tab_label(canvas, tab, outline, min_text);
+  }
+  draw_marks(canvas, piece.marks, -1, mirror, min_text);
+}
+
+// Crosses in the four corners, at the same places on both sides of a duplex sheet.
+void draw_duplex_crosses(Canvas& canvas, const Blueprint& bp) {
+  Style s;
+  s.width = 0.25;
+  s.stroke = kBlack;
+  const double in = 0.5 * bp.margin_mm;
+  for (const Vec2& v : {Vec2(in, in), Vec2(bp.width_mm - in, in), Vec2(in, bp.height_mm - in),
+                        Vec2(bp.width_mm - in, bp.height_mm - in)}) {
+    canvas.path(Layer::Print, {v - Vec2(2.5, 0), v + Vec2(2.5, 0)}, false, s);
+    canvas.path(Layer::Print, {v - Vec2(0, 2.5), v + Vec2(0, 2.5)}, false, s);
+  }
 }
 
 // The scale bar, the legend and the sheet number, in the band above the bottom margin.
@@ -532,6 +613,14 @@ void draw_sheets(Canvas& canvas, const Blueprint& bp, const std::string& title, 
     ++sheet;
     for (const Piece& piece : page.pieces) draw_piece(canvas, piece, textures, bp.min_text_mm);
     draw_footer(canvas, bp, sheet, title);
+    if (!bp.duplex) continue;
+    draw_duplex_crosses(canvas, bp);
+    if (!assembly) continue;  // the SVG is for cutting: fronts only
+    canvas.next_page();
+    ++sheet;
+    for (const Piece& piece : page.pieces) draw_piece_back(canvas, piece, textures, bp.width_mm, bp.min_text_mm);
+    draw_duplex_crosses(canvas, bp);
+    draw_footer(canvas, bp, sheet, title + " (back of sheet " + std::to_string(sheet - 1) + ")");
   }
   if (!assembly) return;
   for (size_t k = 0; k < bp.assembly_pages.size(); ++k) {

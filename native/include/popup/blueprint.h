@@ -62,6 +62,9 @@ struct BlueprintOptions {
   int dpi = 300;                   // printed textures are resampled to at most this
   // Where the design's texture paths are relative to (its file's folder).
   std::string texture_directory;
+  // Pieces one layer thick, printed on both sides of the paper (fronts on the
+  // front, reverses registered on the back) rather than folded double.
+  bool duplex = false;
   // The smallest tab, strip, hole and text a person can make and read.
   CraftLimits craft;
 
@@ -112,6 +115,7 @@ struct GlueTab {
   // through a slit). `from_destination` maps that patch's flat layout here.
   int destination_patch = -1, destination_face = 1;
   bool covers_face = false;
+  int side = 1;          // duplex: the side of the sheet its face shows on, -1 the back
   Affine2 from_destination;
   std::string texture;
   Vec2 texture_origin = Vec2::Zero(), texture_size = Vec2::Zero();
@@ -124,6 +128,7 @@ struct GlueMark {
   int from_part = 0;
   bool underneath = false;  // on the face this sheet does not print (the ground's back)
   bool own = false;         // this piece's own area, glued onto piece `from_part`
+  int side = 1;             // duplex: the side of the sheet it is printed on, -1 the back
 };
 
 struct SlitCut {
@@ -138,6 +143,9 @@ struct Piece {
   int patch = -1;
   std::string name;      // "PM 0 T2", "EP 5", "SM 3 slide", "pull-tab T3"
   std::vector<PieceFace> faces;  // front, then reverse (the ground: front only)
+  // Duplex: the reverse, on the sheet's other side over the same paper as
+  // faces[0] (as seen through the sheet; the writer mirrors it).
+  std::vector<PieceFace> back_side;
   std::vector<GlueTab> tabs;
   std::vector<FoldLine> folds;
   std::vector<GlueMark> marks;
@@ -179,6 +187,7 @@ struct Blueprint {
   // origin at the page centre, y up).
   double book_width_mm = 0, book_height_mm = 0;
   Polygon2 ground_on_page;
+  bool duplex = false;  // every sheet has a back page (BlueprintOptions::duplex)
   // No page under the ground: parts swing below it (see the header comment).
   bool free_standing = false;
   // Hinges with no room for a glue tab: the assembly pages say to tape them.
@@ -192,7 +201,7 @@ struct Blueprint {
   std::vector<std::vector<std::string>> assembly_pages;
   double assembly_title_mm = 12.0, assembly_diagram_mm = 70.0, assembly_line_mm = 4.8;
 
-  int page_count() const { return static_cast<int>(pages.size() + assembly_pages.size()); }
+  int page_count() const { return static_cast<int>((duplex ? 2 : 1) * pages.size() + assembly_pages.size()); }
   int piece_count() const;
   // The printable area for pieces: inside the margins, above the footer.
   Eigen::AlignedBox2d printable() const;
