@@ -20,6 +20,7 @@ struct Case {
   std::string design;
   Paper paper;
   bool fixture = false;  // tests/fixtures/designs rather than an example
+  bool duplex = false;
 };
 
 // Every example, and solved designs that stretch the layout: one with pieces
@@ -40,14 +41,18 @@ std::vector<Case> cases() {
     for (const char* name : {"blueprint_unfoldable", "blueprint_sliver_ground", "blueprint_refined", "under_page"})
       out.push_back({name, paper, true});
     for (const char* name : kSolved) out.push_back({name, paper, true});
+    if (paper == Paper::A4)
+      for (const char* name : kSolved) out.push_back({name, paper, true, true});
   }
   return out;
 }
 
-void PrintTo(const Case& c, std::ostream* os) { *os << c.design << " on " << to_string(c.paper); }
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.design << " on " << to_string(c.paper) << (c.duplex ? ", duplex" : "");
+}
 
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
-  return info.param.design + "_" + to_string(info.param.paper);
+  return info.param.design + "_" + to_string(info.param.paper) + (info.param.duplex ? "_duplex" : "");
 }
 
 std::vector<double> edge_lengths(const Polygon2& polygon) {
@@ -98,6 +103,7 @@ class BlueprintLayout : public ::testing::TestWithParam<Case> {
     design = GetParam().fixture ? read_design(testing::fixture_path(GetParam().design)) : testing::example(GetParam().design);
     BlueprintOptions options;
     options.paper = GetParam().paper;
+    options.duplex = GetParam().duplex;
     blueprint = layout_blueprint(design, options);
     for (const BlueprintPage& page : blueprint.pages)
       for (const Piece& piece : page.pieces) pieces.push_back(&piece);
@@ -111,8 +117,10 @@ class BlueprintLayout : public ::testing::TestWithParam<Case> {
   }
   std::vector<const PieceFace*> faces_of_patch(int patch) const {
     std::vector<const PieceFace*> out;
-    for (const Piece* p : pieces_of_patch(patch))
+    for (const Piece* p : pieces_of_patch(patch)) {
       for (const PieceFace& f : p->faces) out.push_back(&f);
+      for (const PieceFace& f : p->back_side) out.push_back(&f);  // duplex
+    }
     return out;
   }
   Design design;
@@ -211,7 +219,7 @@ TEST_P(BlueprintLayout, FacesPrintedApartCarryRegistrationCrosses) {
       for (const Vec2& v : piece->registration)
         for (const PieceFace& face : piece->faces)
           if (contains(face.outline, v)) crosses.push_back({face.face, inverse(face.from_flat)(v)});
-    if (folded || patch.role == PatchRole::Ground) {
+    if (folded || patch.role == PatchRole::Ground || GetParam().duplex) {  // duplex: the printer registers them
       EXPECT_TRUE(crosses.empty()) << "patch " << patch.id;
       continue;
     }
@@ -314,7 +322,8 @@ TEST_P(BlueprintLayout, HingeMarksAreOnTheFaceTheHingedPieceOpensTowards) {
           if (mark.label != tab.label) continue;
           const double on_front = overlap_area(mark.outline, faces[0]->outline);
           const double on_back = overlap_area(mark.outline, faces[1]->outline);
-          EXPECT_EQ(on_front > on_back, z > 0) << tab.label << " on " << target->name;
+          const bool on_front_face = GetParam().duplex ? mark.side > 0 : on_front > on_back;  // duplex: one layer
+          EXPECT_EQ(on_front_face, z > 0) << tab.label << " on " << target->name;
         }
     }
 }
@@ -345,7 +354,8 @@ TEST_P(BlueprintLayout, SlitsAreAtLeastAsLongAsTheirSlidePatchIsWide) {
       }
       EXPECT_TRUE(inside) << host.name;
     }
-    EXPECT_EQ(cuts, static_cast<int>(faces_of_patch(slit.patch).size())) << "a slit on each layer of patch " << slit.patch;
+    const int layers = GetParam().duplex ? 1 : static_cast<int>(faces_of_patch(slit.patch).size());
+    EXPECT_EQ(cuts, layers) << "a slit on each layer of patch " << slit.patch;
   }
 }
 
@@ -466,7 +476,7 @@ TEST_P(BlueprintLayout, StackedGlueAreasSayWhichLiesOnTop) {
     for (size_t i = 0; i < piece->marks.size(); ++i)
       for (size_t k = i + 1; k < piece->marks.size(); ++k) {
         const GlueMark &a = piece->marks[i], &b = piece->marks[k];
-        if (a.label == b.label || a.own || b.own || a.underneath != b.underneath ||
+        if (a.label == b.label || a.own || b.own || a.underneath != b.underneath || a.side != b.side ||
             overlap_area(a.outline, b.outline) <= 1.5)
           continue;
         const bool b_later = std::stoi(b.label.substr(1)) > std::stoi(a.label.substr(1));
@@ -519,6 +529,24 @@ TEST_P(BlueprintLayout, WorkingHingesAreLongEnough) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, BlueprintLayout, ::testing::ValuesIn(cases()), case_name);
+
+// Duplex: each piece is one layer, its reverse over the same paper on the
+// sheet's back; nothing folds double, and the sheets are fewer.
+TEST_P(BlueprintLayout, DuplexPiecesAreOneLayerWithTheirReverseBehind) {
+  if (!GetParam().duplex) return;
+  BlueprintOptions folded;
+  folded.paper = GetParam().paper;
+  EXPECT_LT(blueprint.pages.size(), layout_blueprint(design, folded).pages.size());
+  EXPECT_EQ(blueprint.page_count(), static_cast<int>(2 * blueprint.pages.size() + blueprint.assembly_pages.size()));
+  for (const Piece* piece : pieces) {
+    ASSERT_EQ(piece->faces.size(), 1u);
+    for (const FoldLine& fold : piece->folds) EXPECT_EQ(fold.kind, FoldKind::Valley) << piece->name;
+    if (design.mechanism.patches[piece->patch].role == PatchRole::Ground) continue;
+    ASSERT_EQ(piece->back_side.size(), 1u) << piece->name;
+    EXPECT_EQ(piece->back_side[0].face, -1);
+    EXPECT_EQ(piece->back_side[0].outline, piece->faces[0].outline);
+  }
+}
 
 TEST(Blueprint, AWorkingHingeShorterThanTheCraftMinimumIsRefused) {
   const std::string message =
