@@ -1412,8 +1412,8 @@ void write_steps(Blueprint& bp, const Layouter& layouter, const std::vector<int>
 }
 
 // Splits the assembly lines into printed pages (the first also holds the
-// book-page diagram), closing the line spacing a little rather than leave a
-// last page of a few lines.
+// book-page diagram), closing the line spacing and shrinking the diagram a
+// little rather than leave a last page of a few lines.
 void paginate(Blueprint& bp, double height) {
   const std::vector<std::string> text = bp.assembly_pages.front();
   bp.assembly_pages.clear();
@@ -1424,8 +1424,19 @@ void paginate(Blueprint& bp, double height) {
     const size_t later = static_cast<size_t>(std::max(1.0, text_height / line_mm));
     return text.size() <= first ? 1 : 1 + (text.size() - first + later - 1) / later;
   };
-  const size_t pages = pages_at(bp.assembly_line_mm);
-  if (pages > 1 && pages_at(4.0) < pages) bp.assembly_line_mm = 4.0;
+  // The first of these that needs the fewest pages: closer lines, then a smaller diagram.
+  const double diagram = bp.assembly_diagram_mm;
+  std::vector<std::pair<double, double>> layouts{{bp.assembly_line_mm, diagram}, {4.0, diagram}};
+  if (diagram > 0) layouts.insert(layouts.end(), {{4.0, 0.75 * diagram}, {4.0, 0.6 * diagram}});
+  size_t fewest = SIZE_MAX;
+  std::pair<double, double> chosen = layouts.front();
+  for (const auto& [line_mm, diagram_mm] : layouts) {
+    bp.assembly_diagram_mm = diagram_mm;
+    const size_t pages = pages_at(line_mm);
+    if (pages < fewest) fewest = pages, chosen = {line_mm, diagram_mm};
+  }
+  bp.assembly_line_mm = chosen.first;
+  bp.assembly_diagram_mm = chosen.second;
   const size_t first_lines =
       static_cast<size_t>(std::max(1.0, (text_height - bp.assembly_diagram_mm) / bp.assembly_line_mm));
   const size_t later_lines = static_cast<size_t>(std::max(1.0, text_height / bp.assembly_line_mm));
