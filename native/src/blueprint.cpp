@@ -737,10 +737,12 @@ struct Layouter {
                     " mm wide at its narrowest, under the " + fmt(craft.min_strip_mm, 0) + " mm a knife cuts cleanly");
     for (size_t i = 0; i < piece.cut.size(); ++i) {
       const Polygon2& loop = piece.cut[i];
-      if (touches_itself(loop))
-        out.push_back("the cut outline of piece " + std::to_string(piece.part) + " touches itself");
-      for (size_t k = 0; k < piece.cut.size(); ++k) {
-        const double area = std::abs(signed_area(loop));
+      const double area = std::abs(signed_area(loop));
+      Vec2 at = Vec2::Zero();
+      if (touches_itself(loop, at) || area < 0.5)  // a sliver loop: two cuts along one line
+        out.push_back("the cut outline of piece " + std::to_string(piece.part) + " (" + piece.name +
+                      ") touches itself near (" + fmt(at.x()) + ", " + fmt(at.y()) + ") mm on its sheet");
+      for (size_t k = 0; k < piece.cut.size() && area >= 0.5; ++k) {
         if (k != i && contains(piece.cut[k], loop.front()) && area < craft.min_hole_mm2)
           out.push_back("piece " + std::to_string(piece.part) + " has a hole of " + fmt(area) + " mm^2, under the " +
                         fmt(craft.min_hole_mm2, 0) + " mm^2 a knife can cut");
@@ -777,12 +779,16 @@ struct Layouter {
     return narrowest;
   }
 
-  static bool touches_itself(const Polygon2& loop) {
+  static bool touches_itself(const Polygon2& loop, Vec2& at) {
     const size_t n = loop.size();
+    at = loop.empty() ? Vec2::Zero() : loop.front();
     for (size_t i = 0; i < n; ++i)
       for (size_t k = 0; k < n; ++k) {
         if (k == i || (k + 1) % n == i) continue;  // the vertex's own edges
-        if (distance_to_segment(loop[i], loop[k], loop[(k + 1) % n]) < 0.05) return true;
+        if (distance_to_segment(loop[i], loop[k], loop[(k + 1) % n]) < 0.05) {
+          at = loop[i];
+          return true;
+        }
       }
     return false;
   }
@@ -1502,10 +1508,13 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
   for (int patch : order)
     for (Piece& piece : layouter.make_pieces(patch, width, height)) {
       attach_textures(piece, design.textures, options.texture_directory);
-      for (std::string& problem : layouter.craft_problems(piece)) bp.craft_problems.push_back({piece.part, problem});
       pieces.push_back(piece);
     }
   bp.pages = pack(pieces, area, options.gap_mm);
+  for (size_t sheet = 0; sheet < bp.pages.size(); ++sheet)
+    for (const Piece& piece : bp.pages[sheet].pieces)
+      for (std::string& problem : layouter.craft_problems(piece))
+        bp.craft_problems.push_back({piece.part, problem + " (sheet " + std::to_string(sheet + 1) + ")"});
   bp.ground_on_page = m.patches[ground].polygon;
   bp.taped_hinges = layouter.taped;
   write_steps(bp, layouter, order, ground, below, deepest);
