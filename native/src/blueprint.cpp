@@ -53,14 +53,14 @@ Eigen::AlignedBox2d Blueprint::printable() const {
 }
 
 double Blueprint::fill() const {
-  double paper = 0.0;
+  double used = 0.0;
   for (const BlueprintPage& page : pages)
     for (const Piece& piece : page.pieces) {
-      for (const PieceFace& face : piece.faces) paper += std::abs(signed_area(face.outline));
-      for (const GlueTab& tab : piece.tabs) paper += std::abs(signed_area(tab.outline));
+      for (const PieceFace& face : piece.faces) used += std::abs(signed_area(face.outline));
+      for (const GlueTab& tab : piece.tabs) used += std::abs(signed_area(tab.outline));
     }
   const double sheets = static_cast<double>(pages.size()) * printable().volume();
-  return sheets > 0 ? paper / sheets : 0.0;
+  return sheets > 0 ? used / sheets : 0.0;
 }
 
 double overlap_area(const Polygon2& a, const Polygon2& b) {
@@ -1208,26 +1208,31 @@ std::vector<std::vector<int>> neighbours(const Mechanism& m) {
 // which the painted faces follow), so it goes on first.
 std::vector<std::pair<int, int>> stacked_glue(const Mechanism& m) {
   const FlatLayout flat = flat_layout(m, FlatState::Untransformed);
+  // A point where both lie on their host, if they overlap there.
+  auto overlap_point = [&](const Patch& a, const Patch& b, Vec2& point) {
+    for (const Polygon2& ab : intersection(a.polygon, b.polygon))
+      for (const Polygon2& shared : intersection(ab, m.patches[a.glued_to].polygon)) {
+        if (std::abs(signed_area(shared)) < 0.5) continue;
+        const std::array<int, 3> t = triangulate(shared).front();
+        point = (shared[t[0]] + shared[t[1]] + shared[t[2]]) / 3.0;
+        return true;
+      }
+    return false;
+  };
   std::vector<std::pair<int, int>> out;
   for (const Patch& a : m.patches)
     for (const Patch& b : m.patches) {
       if (a.id >= b.id || a.glued_to < 0 || a.glued_to != b.glued_to || a.glued_side != b.glued_side) continue;
-      const Polygon2& host = m.patches[a.glued_to].polygon;
-      for (const Polygon2& ab : intersection(a.polygon, b.polygon))
-        for (const Polygon2& shared : intersection(ab, host)) {
-          if (std::abs(signed_area(shared)) < 0.5) continue;
-          const std::array<int, 3> t = triangulate(shared).front();
-          const std::vector<int> layers = flat.layers_at((shared[t[0]] + shared[t[1]] + shared[t[2]]) / 3.0);
-          auto depth = [&](int id) {
-            const auto at = std::find(layers.begin(), layers.end(), id);
-            const auto host_at = std::find(layers.begin(), layers.end(), a.glued_to);
-            return at == layers.end() || host_at == layers.end() ? 0L : std::abs(at - host_at);
-          };
-          if (depth(a.id) <= depth(b.id)) out.push_back({a.id, b.id});
-          else out.push_back({b.id, a.id});
-          goto next_pair;
-        }
-    next_pair:;
+      Vec2 point;
+      if (!overlap_point(a, b, point)) continue;
+      const std::vector<int> layers = flat.layers_at(point);
+      auto depth = [&](int id) {  // layers between it and the host
+        const auto at = std::find(layers.begin(), layers.end(), id);
+        const auto host_at = std::find(layers.begin(), layers.end(), a.glued_to);
+        return at == layers.end() || host_at == layers.end() ? 0L : std::abs(at - host_at);
+      };
+      if (depth(a.id) <= depth(b.id)) out.push_back({a.id, b.id});
+      else out.push_back({b.id, a.id});
     }
   return out;
 }
@@ -1300,9 +1305,9 @@ void write_steps(Blueprint& bp, const Layouter& layouter, const std::vector<int>
          "back to back. Then crease every glue tab along its blue dashed valley line.");
   std::string apart;
   for (const BlueprintPage& page : bp.pages)
-    for (const Piece& piece : page.pieces)
-      if (!piece.registration.empty() && apart.find(" " + std::to_string(piece.part) + ",") == std::string::npos)
-        apart += " " + std::to_string(piece.part) + ",";
+    for (const Piece& printed : page.pieces)
+      if (!printed.registration.empty() && apart.find(" " + std::to_string(printed.part) + ",") == std::string::npos)
+        apart += " " + std::to_string(printed.part) + ",";
   if (!apart.empty()) {
     apart.pop_back();
     line("Pieces printed with their reverse apart (" + apart.substr(1) + "): cut out both halves, pierce the two small "

@@ -400,19 +400,17 @@ void draw_piece(Canvas& canvas, const Piece& piece, Textures& textures, double m
 
 // The tab names where it goes: its label and the piece it is glued onto.
 void draw_tab_label(Canvas& canvas, const GlueTab& tab, const Polygon2& outline, double min_text) {
-  {
-    const double size = label_size(outline, 3.0, min_text);
-    const std::string onto = "onto " + std::to_string(tab.destination_part);
-    Eigen::AlignedBox2d box;
-    for (const Vec2& v : outline) box.extend(v);
-    const bool two_lines = box.sizes().minCoeff() >= 2.0 * size + 1.0;
-    const Vec2 at = centre_of(outline) + Vec2(0, two_lines ? -0.1 * size : 0.35 * size);
-    if (two_lines) {
-      canvas.text(at, tab.label, size, 0.5, true, kGrey);
-      canvas.text(at + Vec2(0, 0.9 * size + 0.3), onto, std::max(min_text, 0.8 * size), 0.5, false, kGrey);
-    } else {
-      canvas.text(at, tab.label + " " + onto, size, 0.5, true, kGrey);
-    }
+  const double size = label_size(outline, 3.0, min_text);
+  const std::string onto = "onto " + std::to_string(tab.destination_part);
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : outline) box.extend(v);
+  const bool two_lines = box.sizes().minCoeff() >= 2.0 * size + 1.0;
+  const Vec2 at = centre_of(outline) + Vec2(0, two_lines ? -0.1 * size : 0.35 * size);
+  if (two_lines) {
+    canvas.text(at, tab.label, size, 0.5, true, kGrey);
+    canvas.text(at + Vec2(0, 0.9 * size + 0.3), onto, std::max(min_text, 0.8 * size), 0.5, false, kGrey);
+  } else {
+    canvas.text(at, tab.label + " " + onto, size, 0.5, true, kGrey);
   }
 }
 
