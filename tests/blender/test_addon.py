@@ -413,13 +413,21 @@ def _patch_hinged_to_ground(root, design):
 
 def _give_a_tooth_across_the_hinge(obj, depth_m=0.01):
     """Splits a side edge of a patch (one end on its hinge to the parent, local
-    y = 0) and moves the new vertex across the hinge line and outwards."""
+    y = 0) and moves the new vertex across the hinge line and outwards. Of the
+    two side edges, the one leaning least inwards: from the other, steeply
+    slanted, the tooth's edge could cross the hinge edge."""
     import bmesh
     bm = bmesh.new()
     bm.from_mesh(obj.data)
     centre_x = sum(v.co.x for v in bm.verts) / len(bm.verts)
     on_hinge = [abs(v.co.y) < 1e-7 for v in bm.verts]
-    side = next(e for e in bm.edges if on_hinge[e.verts[0].index] != on_hinge[e.verts[1].index])
+
+    def outward_lean(edge):
+        foot, far = sorted(edge.verts, key=lambda v: not on_hinge[v.index])
+        return (1.0 if foot.co.x > centre_x else -1.0) * (far.co.x - foot.co.x)
+
+    sides = [e for e in bm.edges if on_hinge[e.verts[0].index] != on_hinge[e.verts[1].index]]
+    side = max(sides, key=outward_lean)
     foot_x = next(v.co.x for v in side.verts if on_hinge[v.index])
     new = bmesh.ops.subdivide_edges(bm, edges=[side], cuts=1)["geom_inner"][0]
     outwards = 1.0 if foot_x > centre_x else -1.0
