@@ -89,7 +89,7 @@ constexpr const char* kPaintUsage =
     "paper does, or with --redundant-paint page the page's own colour.\n";
 
 constexpr const char* kBlueprintUsage =
-    "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N]\n"
+    "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N] [--duplex]\n"
     "\n"
     "Writes the printable blueprint: every patch at true scale, its front and\n"
     "reverse side by side to fold and glue back to back, glue tabs on the hinges\n"
@@ -97,7 +97,11 @@ constexpr const char* kBlueprintUsage =
     "on A4 (default) or Letter sheets with a scale bar on each; then the\n"
     "assembly pages. --svg also writes the sheets as SVG with separate cut, fold\n"
     "and print layers for cutting machines. Painted textures (popup-book paint)\n"
-    "are printed on the faces at up to N dots per inch (default 300).\n";
+    "are printed on the faces at up to N dots per inch (default 300).\n"
+    "--duplex prints every piece once, one layer thick: its front on the front\n"
+    "of the sheet and its reverse registered on the back (print double-sided,\n"
+    "flipping on the long edge), so nothing is folded and glued back to back.\n"
+    "A design whose parts swing below its ground gets a free-standing build.\n";
 
 struct UsageError {
   std::string message;
@@ -420,7 +424,7 @@ int paint_command(int argc, char** argv) {
 }
 
 int blueprint_command(int argc, char** argv) {
-  const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage);
+  const Arguments args = parse(argc, argv, {"-o", "--output", "--svg", "--paper", "--dpi"}, kBlueprintUsage, {"--duplex"});
   if (args.positional.size() != 1) throw UsageError{"blueprint takes one design file"};
   const std::string out = output_path(args, "blueprint needs -o OUT.pdf", "PDF");
   popup::BlueprintOptions options;
@@ -429,6 +433,7 @@ int blueprint_command(int argc, char** argv) {
   }
   if (args.flags.count("--dpi"))
     options.dpi = static_cast<int>(table_number(popup::option_spec("blueprint_dpi"), "--dpi", args.flags.at("--dpi")));
+  options.duplex = args.flags.count("--duplex") > 0;
   const std::string svg = args.flags.count("--svg") ? args.flags.at("--svg") : "";
   if (args.flags.count("--svg")) {
     if (svg.empty()) throw UsageError{"--svg needs a file name, not an empty one"};
@@ -437,7 +442,12 @@ int blueprint_command(int argc, char** argv) {
   const popup::Blueprint bp = popup::make_blueprint(args.positional[0], out, svg, options);
   std::cout << "wrote " << out << (svg.empty() ? "" : " and " + svg) << ": " << bp.piece_count() << " pieces on "
             << bp.pages.size() << " " << popup::to_string(options.paper) << " sheets and " << bp.assembly_pages.size()
-            << " assembly page" << (bp.assembly_pages.size() == 1 ? "" : "s") << " (" << bp.page_count() << " pages)\n";
+            << " assembly page" << (bp.assembly_pages.size() == 1 ? "" : "s") << " (" << bp.page_count() << " pages), "
+            << std::lround(100.0 * bp.fill()) << "% of the sheets' printable area is paper\n";
+  if (bp.free_standing)
+    std::cout << "the pop-up stands free: parts swing below its ground, so the steps glue it onto no page "
+                 "(solve with ground collision, the default, for one to glue into a book)\n";
+  for (const popup::CraftProblem& problem : bp.craft_problems) std::cerr << "warning: " << problem.message << "\n";
   return 0;
 }
 

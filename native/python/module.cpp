@@ -161,10 +161,11 @@ int paint(const std::string& design_path, const std::string& out_path, double dp
 
 // Reads the design from its file so that its texture paths resolve.
 py::dict blueprint(const std::string& design_path, const std::string& pdf_path, const std::string& svg_path,
-                   const std::string& paper, int dpi) {
+                   const std::string& paper, int dpi, bool duplex) {
   popup::BlueprintOptions options;
   options.paper = popup::paper_from_string(paper);
   options.dpi = dpi;
+  options.duplex = duplex;
   popup::Blueprint bp;
   {
     py::gil_scoped_release release;
@@ -175,6 +176,13 @@ py::dict blueprint(const std::string& design_path, const std::string& pdf_path, 
   d["pieces"] = bp.piece_count();
   d["sheets"] = bp.pages.size();
   d["assembly_pages"] = bp.assembly_pages.size();
+  d["fill"] = bp.fill();
+  d["free_standing"] = bp.free_standing;
+  py::list steps, problems;
+  for (const popup::AssemblyStep& step : bp.steps) steps.append(step.text);
+  for (const popup::CraftProblem& problem : bp.craft_problems) problems.append(problem.message);
+  d["steps"] = steps;
+  d["craft_problems"] = problems;
   d["paper"] = popup::to_string(bp.paper);
   d["pdf"] = pdf_path;
   d["svg"] = svg_path;
@@ -255,8 +263,9 @@ PYBIND11_MODULE(_popup_native, m) {
   m.def("blueprint", &blueprint, py::arg("design_path"), py::arg("pdf_path"), py::arg("svg_path") = "",
         py::arg("paper") = popup::option_spec("paper").default_choice,
         py::arg("dpi") = static_cast<int>(popup::option_spec("blueprint_dpi").default_value),
+        py::arg("duplex") = false,
         "Writes the printable blueprint of a design file (PDF, and SVG when svg_path is given); returns "
-        "{pages, pieces, sheets, assembly_pages, paper, pdf, svg}.");
+        "{pages, pieces, sheets, assembly_pages, fill, free_standing, steps, craft_problems, paper, pdf, svg}.");
   m.def("gpu_unavailable_reason", &popup::gpu_unavailable_reason,
         "Empty when solve(device='cuda') can use a GPU; otherwise why not, for the user.");
   m.def("option_table", &option_table,
