@@ -217,6 +217,29 @@ std::pair<Vec2, Vec2> closest_points(const Polygon2& a, const Polygon2& b) {
   return best;
 }
 
+// Clipper's integer grid moves vertices by up to 10 nm: those that lie on
+// the patch's own corners or edges are put back exactly there, so that the
+// hinges and the edges shared with other pieces stay where they were.
+Polygon2 on_the_patch(Polygon2 outline, const Polygon2& patch) {
+  constexpr double kSnap = 1e-4;
+  for (Vec2& v : outline) {
+    double best = kSnap;
+    Vec2 snapped = v;
+    for (const Vec2& corner : patch)
+      if ((corner - v).norm() < best) best = (corner - v).norm(), snapped = corner;
+    if (snapped == v)
+      for (size_t i = 0; i < patch.size(); ++i) {
+        const Vec2& a = patch[i];
+        const Vec2& b = patch[(i + 1) % patch.size()];
+        const Vec2 e = b - a;
+        const Vec2 foot = a + std::clamp((v - a).dot(e) / e.squaredNorm(), 0.0, 1.0) * e;
+        if ((foot - v).norm() < best) best = (foot - v).norm(), snapped = foot;
+      }
+    v = snapped;
+  }
+  return remove_duplicate_vertices(outline, 1e-9);
+}
+
 // The refined outline of one patch from the paper it needs, or nothing
 // when it stays as it is.
 std::optional<Polygon2> refined_outline(const Patch& patch, const Region& wanted, const Region& must_keep,
@@ -256,7 +279,7 @@ std::optional<Polygon2> refined_outline(const Patch& patch, const Region& wanted
   if (parts.size() != 1) return std::nullopt;
   const exact::Polygon& boundary = parts.front().outer_boundary();
   if (CGAL::to_double(whole->area() - boundary.area()) < options.min_gain_mm2) return std::nullopt;
-  return exact::to_doubles(boundary);
+  return on_the_patch(exact::to_doubles(boundary), patch.polygon);
 }
 
 // What must still hold once paper is cut: every check the solver's designs
@@ -344,7 +367,14 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     Region either = wanted[static_cast<size_t>(piece.id)];
     either.join(wanted[static_cast<size_t>(host.id)]);
     glue.intersection(either);
-    if (exact::area(glue) < options.min_glue_mm2) glue = overlap;
+    if (!croppable(piece) || exact::area(glue) < options.min_glue_mm2) {
+      // Too little to hold, or a piece left whole (the pull-tab's): the
+      // whole overlap, and a knife's width around the piece, so that what
+      // only touches its host (a flat tab across a hinge line) still does.
+      glue = overlap;
+      for (size_t i = 0; i < piece.polygon.size(); ++i)
+        join(glue, strip(piece.polygon[i], piece.polygon[(i + 1) % piece.polygon.size()], options.craft.min_strip_mm));
+    }
     for (const Patch* p : {&piece, &host})
       if (croppable(*p)) {
         wanted[static_cast<size_t>(p->id)].join(glue);

@@ -52,10 +52,12 @@ def pictures(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def painted(native, pictures, tmp_path_factory):
-    """A solved and painted design: (its folder, the design)."""
+    """A solved and painted design: (its folder, the design). Unrefined, so
+    that the tests that edit its meshes start from the tree's convex patches
+    (Generate, in the tests that press it, refines)."""
     from popup_book import pipeline
     folder = tmp_path_factory.mktemp("design")
-    text = native.solve(str(pictures[0]), str(pictures[1]), alternatives=3, **SMALL)
+    text = native.solve(str(pictures[0]), str(pictures[1]), alternatives=3, refine=False, **SMALL)
     return folder, pipeline.paint(native, text, str(folder), 60)
 
 
