@@ -427,7 +427,9 @@ TEST_P(BlueprintLayout, TheStepsCanBeDoneInTheirOrder) {
   for (size_t i = 0; i < blueprint.steps.size(); ++i) {
     const AssemblyStep& step = blueprint.steps[i];
     EXPECT_EQ(step.text.rfind(std::to_string(i + 1) + ". ", 0), 0u) << step.text;
-    if (step.part > 0) EXPECT_TRUE(placed.insert(step.part).second) << "piece " << step.part << " put on twice";
+    if (step.part > 0) {
+      EXPECT_TRUE(placed.insert(step.part).second) << "piece " << step.part << " put on twice";
+    }
     for (const std::string& label : step.joints) {
       EXPECT_TRUE(made.insert(label).second) << label << " made twice";
       for (int part : joins[label]) EXPECT_TRUE(placed.count(part)) << label << " joins piece " << part << " before it is on";
@@ -462,8 +464,12 @@ TEST_P(BlueprintLayout, TheStepsCanBeDoneInTheirOrder) {
   for (const Collision& c : find_collisions(design.mechanism, page).collisions) below = below || c.patches[1] < 0;
   EXPECT_EQ(blueprint.free_standing, below);
   EXPECT_EQ(page_steps, below ? 0 : 1);
-  if (below) EXPECT_NE(blueprint.steps.front().text.find("stands free"), std::string::npos);
-  if (solved(GetParam().design)) EXPECT_FALSE(blueprint.free_standing);  // solved with ground collision
+  if (below) {
+    EXPECT_NE(blueprint.steps.front().text.find("stands free"), std::string::npos);
+  }
+  if (solved(GetParam().design)) {
+    EXPECT_FALSE(blueprint.free_standing);  // solved with ground collision
+  }
 }
 
 // Where two glue areas on one face of a piece overlap, the step that glues
@@ -524,7 +530,9 @@ TEST_P(BlueprintLayout, WorkingHingesAreLongEnough) {
   const Mechanism& m = design.mechanism;
   for (const Hinge& h : m.hinges) {
     const bool on_hosts_hinge = m.patches[h.patches[0]].glued_to >= 0 && m.patches[h.patches[1]].glued_to >= 0;
-    if (!on_hosts_hinge) EXPECT_GE((h.line[1] - h.line[0]).norm(), CraftLimits{}.min_hinge_mm - 1e-9) << "hinge " << h.id;
+    if (!on_hosts_hinge) {
+      EXPECT_GE((h.line[1] - h.line[0]).norm(), CraftLimits{}.min_hinge_mm - 1e-9) << "hinge " << h.id;
+    }
   }
 }
 
