@@ -40,10 +40,7 @@ Finished finish(const Solution& solution, const Design& common, const Pattern& s
   const EnergyTerms& e = solution.energy;
   const bool free = e.collision_free && e.valid;
   if (options.solve.preset == Preset::Fast) {
-    const EnergyOptions defaults;
-    const double ls = defaults.shape_weight;
-    const double unseen = (1.0 - design.fidelity->iou[0]) + (1.0 - design.fidelity->iou[1]);
-    f.rank = ls * (e.Ec + options.solve.fast_seen_weight * unseen) + (1.0 - ls) * e.Ef;
+    f.rank = seen_objective(e.Ec, e.Ef, design.fidelity->iou, final_energy_options(options.solve));
   } else {
     f.rank = e.E;
   }

@@ -219,8 +219,12 @@ void EnergyModel::total(EnergyTerms& terms) const {
     terms.objective = terms.E;
     return;
   }
-  const double unseen = (1.0 - terms.seen_iou[0]) + (1.0 - terms.seen_iou[1]);
-  terms.objective = ls * (terms.Ec + options_.seen_weight * unseen) + (1.0 - ls) * terms.Ef;
+  terms.objective = seen_objective(terms.Ec, terms.Ef, terms.seen_iou, options_);
+}
+
+double seen_objective(double ec, double ef, const double iou[2], const EnergyOptions& options) {
+  const double ls = options.shape_weight;
+  return ls * (ec + options.seen_weight * ((1.0 - iou[0]) + (1.0 - iou[1]))) + (1.0 - ls) * ef;
 }
 
 std::optional<ShapeDescriptor> EnergyModel::describe_covered(const VisibilityRaster& raster) const {

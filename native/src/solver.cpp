@@ -50,7 +50,7 @@ void SolveOptions::validate() const {
 
 // The fast preset ranks by what a reader sees once refined; the paper's by
 // its published energy.
-void set_objective(const SolveOptions& options, EnergyOptions& energy) {
+static void set_objective(const SolveOptions& options, EnergyOptions& energy) {
   energy.objective = options.preset == Preset::Fast ? Objective::Seen : Objective::Published;
   energy.seen_weight = options.fast_seen_weight;
 }

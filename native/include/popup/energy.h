@@ -83,6 +83,9 @@ struct EnergyTerms {
   double unrepresented[2] = {0.0, 0.0};
 };
 
+// The Seen sum from its terms: ls (Ec + ws sum_s (1 - iou_s)) + (1 - ls) Ef.
+double seen_objective(double ec, double ef, const double iou[2], const EnergyOptions& options);
+
 // What the area and flip terms count on the two rasters: per state the
 // pixels covered outside the pattern and the pattern's pixels left bare, and
 // the pixels that show the same side of one patch in both states; for the
