@@ -81,15 +81,26 @@ py::dict load_pattern(const std::string& path) {
     for (const popup::Vec2& v : poly) out.append(py::make_tuple(v.x(), v.y()));
     return out;
   };
-  py::list holes;
-  for (const popup::Polygon2& h : p.holes_px) holes.append(polygon(h));
+  auto polygons = [&](const std::vector<popup::Polygon2>& list) {
+    py::list out;
+    for (const popup::Polygon2& poly : list) out.append(polygon(poly));
+    return out;
+  };
+  py::list other_parts;
+  for (const popup::ShapePart& part : p.other_parts_px) {
+    py::dict d;
+    d["outline_px"] = polygon(part.outline);
+    d["holes_px"] = polygons(part.holes);
+    other_parts.append(d);
+  }
   py::dict d;
   d["path"] = p.path;
   d["width"] = p.width_px();
   d["height"] = p.height_px();
   d["shape_source"] = p.shape_source == popup::ShapeSource::Alpha ? "alpha" : "background";
   d["outline_px"] = polygon(p.outline_px);
-  d["holes_px"] = holes;
+  d["holes_px"] = polygons(p.holes_px);
+  d["other_parts_px"] = other_parts;
   d["dropped_components"] = p.dropped_components;
   d["shape_pixels"] = static_cast<double>(cv::countNonZero(p.mask)) / (p.analysis_scale * p.analysis_scale);
   return d;

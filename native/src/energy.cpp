@@ -16,8 +16,9 @@ namespace {
 Eigen::Vector4d frame_for(const Pattern& a, const Pattern& b, double margin_fraction) {
   Eigen::Vector4d box(1e300, 1e300, -1e300, -1e300);
   for (const Pattern* pattern : {&a, &b})
-    for (const Vec2& v : pattern->outline_mm())
-      box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
+    for (const ShapePart& part : pattern->parts_mm())
+      for (const Vec2& v : part.outline)
+        box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
   const double margin = margin_fraction * std::max(box[2] - box[0], box[3] - box[1]);
   return box + Eigen::Vector4d(-margin, -margin, margin, margin);
 }

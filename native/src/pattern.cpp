@@ -143,15 +143,29 @@ cv::Mat shape_mask(const cv::Mat& bgra, ShapeSource source, const cv::Vec3b& bac
   return mask;
 }
 
-// Keeps only the largest 8-connected component of `mask` and fills its holes
-// smaller than `min_hole_pixels`; returns how many other components there were.
-int keep_largest_component(cv::Mat& mask, int min_hole_pixels) {
+// Keeps the 8-connected parts of `mask` that are not specks (under
+// `min_pixels` or `min_fraction` of the largest part) and fills holes smaller
+// than `min_pixels`; returns how many specks were left out, and the largest
+// part's pixel count in `largest`.
+int drop_specks(cv::Mat& mask, int min_pixels, double min_fraction, int& largest) {
   cv::Mat labels, stats, centroids;
   const int count = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-  int best = 1;
-  for (int i = 2; i < count; ++i)
-    if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
-  cv::compare(labels, best, mask, cv::CMP_EQ);
+  largest = 0;
+  for (int i = 1; i < count; ++i) largest = std::max(largest, stats.at<int>(i, cv::CC_STAT_AREA));
+  const double least = std::max(static_cast<double>(min_pixels), min_fraction * largest);
+  std::vector<uchar> keep(static_cast<std::size_t>(count), 0);
+  int dropped = 0;
+  for (int i = 1; i < count; ++i) {
+    // The largest part always stays: a shape too small is refused below.
+    keep[static_cast<std::size_t>(i)] = stats.at<int>(i, cv::CC_STAT_AREA) >= least ||
+                                        stats.at<int>(i, cv::CC_STAT_AREA) == largest;
+    dropped += !keep[static_cast<std::size_t>(i)];
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    const int* label = labels.ptr<int>(y);
+    uchar* m = mask.ptr<uchar>(y);
+    for (int x = 0; x < mask.cols; ++x) m[x] = keep[static_cast<std::size_t>(label[x])] ? 255 : 0;
+  }
 
   // Holes are the 4-connected background regions that do not reach the
   // picture border (they are what findContours reports as holes of an
@@ -165,7 +179,7 @@ int keep_largest_component(cv::Mat& mask, int min_hole_pixels) {
     const int x = stats.at<int>(i, cv::CC_STAT_LEFT), y = stats.at<int>(i, cv::CC_STAT_TOP);
     const int w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
     const bool reaches_border = x == 0 || y == 0 || x + w == mask.cols || y + h == mask.rows;
-    if (!reaches_border && stats.at<int>(i, cv::CC_STAT_AREA) < min_hole_pixels) {
+    if (!reaches_border && stats.at<int>(i, cv::CC_STAT_AREA) < min_pixels) {
       fill[static_cast<std::size_t>(i)] = 1;
       any = true;
     }
@@ -178,7 +192,7 @@ int keep_largest_component(cv::Mat& mask, int min_hole_pixels) {
         if (fill[static_cast<std::size_t>(label[x])]) m[x] = 255;
     }
   }
-  return count - 2;
+  return dropped;
 }
 
 // Douglas-Peucker, falling back to the full contour when simplifying would
@@ -275,14 +289,14 @@ Pattern analyse_picture(const cv::Mat& decoded, const std::string& path, const P
       throw Error(quoted(path) + " has no shape: it has no transparency and every pixel is the colour of its border; "
                                  "save the shape on a transparent or contrasting background");
   }
+  int area = 0;
   if (cv::countNonZero(pattern.mask) > 0)
-    pattern.dropped_components = keep_largest_component(pattern.mask, options.min_shape_pixels);
-  const int area = cv::countNonZero(pattern.mask);
+    pattern.dropped_components = drop_specks(pattern.mask, options.min_shape_pixels, options.min_part_fraction, area);
   if (area == 0 || area < options.min_shape_pixels)
     throw Error(quoted(path) + ": the shape is too small (" + std::to_string(area) +
                 " pixels; at least " + std::to_string(options.min_shape_pixels) + " needed)");
 
-  // Contours of the kept component. The zero frame lets a shape that touches
+  // Contours of the kept parts. The zero frame lets a shape that touches
   // the picture border still get a closed outline along it.
   cv::Mat framed;
   cv::copyMakeBorder(pattern.mask, framed, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
@@ -290,22 +304,34 @@ Pattern analyse_picture(const cv::Mat& decoded, const std::string& path, const P
   std::vector<cv::Vec4i> hierarchy;
   cv::findContours(framed, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE,
                    cv::Point(-1, -1));
-  int outer = -1;
-  for (int i = 0; i < static_cast<int>(contours.size()); ++i) {
-    if (hierarchy[i][3] != -1) continue;
-    if (outer < 0 || std::abs(shoelace(contours[i])) > std::abs(shoelace(contours[outer])))
-      outer = i;
-  }
-  std::vector<cv::Point> outline = simplify(contours[outer], options.simplify_tolerance_px);
-  if (shoelace(outline) == 0.0)
-    throw Error(quoted(path) + ": the shape is too thin to have an outline (lines one pixel wide)");
-  if (shoelace(outline) > 0.0) std::reverse(outline.begin(), outline.end());
-  pattern.outline_px = to_picture_pixels(outline, pattern.analysis_scale);
-
-  for (int i = hierarchy[outer][2]; i >= 0; i = hierarchy[i][0]) {
-    std::vector<cv::Point> hole = simplify(contours[i], options.simplify_tolerance_px);
-    if (shoelace(hole) < 0.0) std::reverse(hole.begin(), hole.end());
-    pattern.holes_px.push_back(to_picture_pixels(hole, pattern.analysis_scale));
+  // Outer boundaries, largest first (an island in a hole is one too).
+  std::vector<int> outers;
+  for (int i = 0; i < static_cast<int>(contours.size()); ++i)
+    if (hierarchy[i][3] == -1) outers.push_back(i);
+  std::stable_sort(outers.begin(), outers.end(), [&](int a, int b) {
+    return std::abs(shoelace(contours[a])) > std::abs(shoelace(contours[b]));
+  });
+  for (int outer : outers) {
+    std::vector<cv::Point> outline = simplify(contours[outer], options.simplify_tolerance_px);
+    if (shoelace(outline) == 0.0) {
+      if (outer == outers.front())
+        throw Error(quoted(path) + ": the shape is too thin to have an outline (lines one pixel wide)");
+      continue;  // a hair-thin part: it stays in the mask only
+    }
+    if (shoelace(outline) > 0.0) std::reverse(outline.begin(), outline.end());
+    ShapePart part;
+    part.outline = to_picture_pixels(outline, pattern.analysis_scale);
+    for (int i = hierarchy[outer][2]; i >= 0; i = hierarchy[i][0]) {
+      std::vector<cv::Point> hole = simplify(contours[i], options.simplify_tolerance_px);
+      if (shoelace(hole) < 0.0) std::reverse(hole.begin(), hole.end());
+      part.holes.push_back(to_picture_pixels(hole, pattern.analysis_scale));
+    }
+    if (outer == outers.front()) {
+      pattern.outline_px = std::move(part.outline);
+      pattern.holes_px = std::move(part.holes);
+    } else {
+      pattern.other_parts_px.push_back(std::move(part));
+    }
   }
   return pattern;
 }
@@ -341,6 +367,22 @@ std::vector<Polygon2> Pattern::holes_mm() const {
     for (const Vec2& p : hole) mapped.push_back(to_page(p));
   }
   return holes;
+}
+
+std::vector<ShapePart> Pattern::parts_mm() const {
+  auto on_page = [&](const Polygon2& polygon) {
+    Polygon2 out;
+    out.reserve(polygon.size());
+    for (const Vec2& p : polygon) out.push_back(to_page(p));
+    return out;
+  };
+  std::vector<ShapePart> parts{ShapePart{outline_mm(), holes_mm()}};
+  for (const ShapePart& part_px : other_parts_px) {
+    ShapePart& part = parts.emplace_back();
+    part.outline = on_page(part_px.outline);
+    for (const Polygon2& hole : part_px.holes) part.holes.push_back(on_page(hole));
+  }
+  return parts;
 }
 
 double Pattern::shape_area_mm2() const {

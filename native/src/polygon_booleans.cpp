@@ -66,11 +66,15 @@ Region picture_region(const Pattern& pattern, const std::function<Vec2(const Vec
     return from(out);
   };
   Region region;
-  const std::optional<Polygon> outline = mapped(pattern.outline_mm());
-  if (!outline) return region;
-  region.insert(*outline);
-  for (const Polygon2& hole : pattern.holes_mm())
-    if (const std::optional<Polygon> h = mapped(hole)) region.difference(*h);
+  for (const ShapePart& part : pattern.parts_mm()) {
+    const std::optional<Polygon> outline = mapped(part.outline);
+    if (!outline) continue;
+    Region shape;
+    shape.insert(*outline);
+    for (const Polygon2& hole : part.holes)
+      if (const std::optional<Polygon> h = mapped(hole)) shape.difference(*h);
+    region.join(shape);
+  }
   return region;
 }
 

@@ -79,12 +79,12 @@ EnergyOptions final_energy_options(const SolveOptions& options) {
 SearchSpace search_space(const Pattern& source, const Pattern& target, const SolveOptions& options) {
   SearchSpace space;
   space.pull_tab = options.pull_tab;
-  const Polygon2 a = source.outline_mm(), b = target.outline_mm();
   double extent = 0.0;
-  for (const Polygon2* outline : {&a, &b}) {
+  for (const Pattern* pattern : {&source, &target}) {
     Eigen::Vector4d box(1e300, 1e300, -1e300, -1e300);
-    for (const Vec2& v : *outline)
-      box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
+    for (const ShapePart& part : pattern->parts_mm())
+      for (const Vec2& v : part.outline)
+        box << std::min(box[0], v.x()), std::min(box[1], v.y()), std::max(box[2], v.x()), std::max(box[3], v.y());
     extent = std::max({extent, box[2] - box[0], box[3] - box[1]});
   }
   space.size_mm = extent;

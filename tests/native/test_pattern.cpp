@@ -243,17 +243,41 @@ TEST_F(PatternTest, AnnulusHasOneHole) {
   EXPECT_TRUE(pattern.inside(pixel_centre(pattern, 241, 146)));  // the filled speck
 }
 
-TEST_F(PatternTest, LargestComponentIsKept) {
+TEST_F(PatternTest, SeparatePartsAreKeptAndSpecksLeftOut) {
+  // A big disk, a smaller one apart from it (a rose's leaf), and a speck of
+  // 3x3 pixels, a 0.03% of the big disk's area: stray noise.
   cv::Mat picture = disk(400, 300, {120, 150}, 90);
   cv::circle(picture, {330, 150}, 40, cv::Scalar(0, 0, 255, 255), cv::FILLED, cv::LINE_AA);
+  cv::rectangle(picture, {330, 20}, {332, 22}, cv::Scalar(0, 0, 255, 255), cv::FILLED);
   const Pattern pattern = load_pattern(write("two.png", picture));
 
   EXPECT_EQ(pattern.dropped_components, 1);
-  const double expected = kPi * 90 * 90;
-  EXPECT_NEAR(pattern.shape_area_mm2(), expected, 0.02 * expected);
+  const double big = kPi * 90 * 90, small = kPi * 40 * 40;
+  EXPECT_NEAR(pattern.shape_area_mm2(), big + small, 0.02 * (big + small));
   EXPECT_TRUE(pattern.inside(pixel_centre(pattern, 120, 150)));
-  EXPECT_FALSE(pattern.inside(pixel_centre(pattern, 330, 150)));  // left out of the mask too
+  EXPECT_TRUE(pattern.inside(pixel_centre(pattern, 330, 150)));
+  EXPECT_FALSE(pattern.inside(pixel_centre(pattern, 331, 21)));  // the speck
+  // The largest part is the outline; the other is a part of its own.
   for (const Vec2& p : pattern.outline_px) EXPECT_LT(p.x(), 220.0);
+  ASSERT_EQ(pattern.other_parts_px.size(), 1u);
+  for (const Vec2& p : pattern.other_parts_px[0].outline) EXPECT_GT(p.x(), 280.0);
+  const std::vector<ShapePart> parts = pattern.parts_mm();
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_GT(signed_area(parts[0].outline), signed_area(parts[1].outline));
+  EXPECT_GT(signed_area(parts[1].outline), 0.0);  // counter-clockwise on the page
+}
+
+TEST_F(PatternTest, IslandInAHoleIsAPart) {
+  // A ring with a dot in its middle (a rocket's window): the dot is shape.
+  cv::Mat picture = disk(300, 300, {150, 150}, 120);
+  cv::circle(picture, {150, 150}, 60, cv::Scalar(0, 0, 0, 0), cv::FILLED);
+  cv::circle(picture, {150, 150}, 25, cv::Scalar(0, 0, 255, 255), cv::FILLED);
+  const Pattern pattern = load_pattern(write("window.png", picture));
+
+  EXPECT_EQ(pattern.holes_px.size(), 1u);
+  ASSERT_EQ(pattern.other_parts_px.size(), 1u);
+  EXPECT_TRUE(pattern.inside(pixel_centre(pattern, 150, 150)));
+  EXPECT_FALSE(pattern.inside(pixel_centre(pattern, 150, 110)));
 }
 
 TEST_F(PatternTest, SixteenBitPicture) {

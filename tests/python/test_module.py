@@ -210,15 +210,18 @@ def test_load_pattern_disk(native, tmp_path):
     assert np.all(np.abs(distance - r) < 2.0)
 
 
-def test_load_pattern_keeps_largest_component(native, tmp_path):
+def test_load_pattern_keeps_separate_parts(native, tmp_path):
     img, _ = disk_rgba(200, (80, 100), 50)
     small, small_pixels = disk_rgba(200, (170, 30), 12)
     img[small[..., 3] > 0] = small[small[..., 3] > 0]
+    img[190:192, 5:7] = (255, 0, 0, 255)  # a speck of 4 pixels
     path = tmp_path / "two.png"
     write_png_rgba(path, img)
     p = native.load_pattern(str(path))
     assert p["dropped_components"] == 1
-    assert p["shape_pixels"] == pytest.approx(np.pi * 50 * 50, rel=0.03)  # the small disk left out
+    assert p["shape_pixels"] == pytest.approx(np.pi * (50 * 50 + 12 * 12), rel=0.03)
+    (part,) = p["other_parts_px"]
+    assert all(x > 150 and y < 50 for x, y in part["outline_px"])
 
 
 def test_load_pattern_errors(native, tmp_path):

@@ -1,7 +1,7 @@
 // A pattern: one of the two pictures the pop-up shows. Its shape comes from
 // the alpha channel, or from a uniform background colour when the picture
-// has no transparency; its outline is the boundary of the largest connected
-// component. Both patterns of a design share one page frame (millimetres,
+// has no transparency. The shape may have several separate parts (a rose's
+// head and its leaf): all are kept, but specks. Both patterns of a design share one page frame (millimetres,
 // origin at the page centre, x right, y up).
 #pragma once
 
@@ -29,11 +29,21 @@ struct PatternOptions {
   int analysis_max_side_px = 2048;
   // Larger pictures are refused: they would not fit in memory comfortably.
   int max_side_px = 16384;
-  // A shape smaller than this many analysed pixels is refused as too small.
+  // A shape whose largest part is smaller than this many analysed pixels is
+  // refused as too small.
   int min_shape_pixels = 64;
+  // Separate parts under this fraction of the largest part's area (or under
+  // min_shape_pixels) are specks (compression noise, stray strokes): left out.
+  double min_part_fraction = 0.002;
 };
 
 enum class ShapeSource { Alpha, BackgroundColour };
+
+// One connected part of a shape: its outline and the holes in it.
+struct ShapePart {
+  Polygon2 outline;
+  std::vector<Polygon2> holes;
+};
 
 // Where a whole picture (all its pixels) lies on the page.
 struct Placement {
@@ -44,20 +54,22 @@ struct Placement {
 struct Pattern {
   std::string path;
   cv::Mat image;  // the full picture, 8-bit BGRA
-  // Analysed shape mask, 8-bit, 255 inside: exactly the kept component with
-  // its holes (holes under min_shape_pixels filled), at the analysis size.
+  // Analysed shape mask, 8-bit, 255 inside: exactly the kept parts with
+  // their holes (holes under min_shape_pixels filled), at the analysis size.
   cv::Mat mask;
   double analysis_scale = 1.0;  // mask pixels per picture pixel (<= 1)
   ShapeSource shape_source = ShapeSource::Alpha;
   cv::Vec3b background_bgr{0, 0, 0};  // meaningful for BackgroundColour
-  // Outline of the largest component and its holes, in picture pixel
+  // Outline of the largest part and its holes, in picture pixel
   // coordinates (x right, y down; pixel (i, j) covers [i, i+1) x [j, j+1)),
   // simplified; the vertices lie on the centres of the boundary pixels.
   // Outline counter-clockwise on the page (signed_area(outline_mm()) > 0;
   // negative for the raw pixel coordinates), holes the other way.
   Polygon2 outline_px;
   std::vector<Polygon2> holes_px;
-  int dropped_components = 0;  // smaller components left out of the shape
+  // The other parts, largest first, in the same coordinates and turns.
+  std::vector<ShapePart> other_parts_px;
+  int dropped_components = 0;  // specks left out of the shape
   Placement placement;
 
   int width_px() const { return image.cols; }
@@ -69,6 +81,8 @@ struct Pattern {
   Eigen::Vector4d bounds_mm() const;
   Polygon2 outline_mm() const;
   std::vector<Polygon2> holes_mm() const;
+  // Every part on the page, the largest first.
+  std::vector<ShapePart> parts_mm() const;
   // Area of the shape (outline less holes) in mm^2, from the mask.
   double shape_area_mm2() const;
   // Inside the shape (from the mask) at a page point; false outside the picture.
