@@ -217,6 +217,12 @@ std::pair<Vec2, Vec2> closest_points(const Polygon2& a, const Polygon2& b) {
   return best;
 }
 
+// Distance from p to the line through a and b (to a when they coincide).
+double distance_to_line(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 d = b - a;
+  return d.norm() > 0 ? std::abs(cross(d, p - a)) / d.norm() : (p - a).norm();
+}
+
 // Clipper's integer grid moves vertices by up to 10 nm: those that lie on
 // the patch's own corners or edges are put back exactly there, so that the
 // hinges and the edges shared with other pieces stay where they were.
@@ -237,7 +243,23 @@ Polygon2 on_the_patch(Polygon2 outline, const Polygon2& patch) {
       }
     v = snapped;
   }
-  return remove_duplicate_vertices(outline, 1e-9);
+  outline = remove_duplicate_vertices(outline, 1e-9);
+  // Snapping and rounding can fold a vertex back past its neighbour, by
+  // less than a micrometre: a spike of no width, which the outline check
+  // rightly calls a crossing. Plain collinear vertices (hinge ends) stay.
+  for (size_t i = 0; outline.size() > 3 && i < outline.size();) {
+    const Vec2& before = outline[(i + outline.size() - 1) % outline.size()];
+    const Vec2& after = outline[(i + 1) % outline.size()];
+    const Vec2 chord = after - before;
+    const double t = (outline[i] - before).dot(chord) / std::max(chord.squaredNorm(), 1e-300);
+    if (distance_to_line(outline[i], before, after) < 1e-6 && (t < 0.0 || t > 1.0)) {
+      outline.erase(outline.begin() + static_cast<long>(i));
+      i = i > 0 ? i - 1 : 0;
+    } else {
+      ++i;
+    }
+  }
+  return outline;
 }
 
 // The refined outline of one patch from the paper it needs, or nothing
@@ -353,8 +375,9 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     must_keep[p].join(needed[p]);
     wanted[p] = must_keep[p];
   }
-  // Glue: a piece and its host keep their overlap where either keeps paper
-  // anyway, or the whole overlap when that is too little to hold.
+  // Glue: a piece and its host need enough of their overlap to hold. Where
+  // both keep paper anyway is the first choice: it adds nothing either
+  // shows. Else where either keeps paper; else the whole overlap.
   for (const Patch& piece : m.patches) {
     if (piece.glued_to < 0) continue;
     const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
@@ -363,11 +386,16 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     Region host_region;
     join(host_region, host.polygon);
     overlap.intersection(host_region);
+    Region both = overlap;
+    both.intersection(wanted[static_cast<size_t>(piece.id)]);
+    both.intersection(wanted[static_cast<size_t>(host.id)]);
     Region glue = overlap;
     Region either = wanted[static_cast<size_t>(piece.id)];
     either.join(wanted[static_cast<size_t>(host.id)]);
     glue.intersection(either);
-    if (!croppable(piece) || exact::area(glue) < options.min_glue_mm2) {
+    if (croppable(piece) && exact::area(both) >= options.min_glue_mm2) {
+      glue = both;
+    } else if (!croppable(piece) || exact::area(glue) < options.min_glue_mm2) {
       // Too little to hold, or a piece left whole (the pull-tab's): the
       // whole overlap, and a knife's width around the piece, so that what
       // only touches its host (a flat tab across a hinge line) still does.

@@ -37,6 +37,7 @@ void SolveOptions::validate() const {
   require_in_range("alternatives", alternatives);
   require_in_range("time_limit", time_limit_s);
   if (!(fast_seen_weight >= 0 && fast_seen_weight <= 100)) throw Error("the fast preset's seen weight must be within 0..100");
+  range("the fast preset's root population", fast_root_population, 4, 10000);
   range("GA runs", ga_runs, 1, 1000);
   range("GA generations", ga_generations, 1, 100000);
   range("GA population", ga_population, 2, 1000000);
@@ -111,6 +112,8 @@ Score score_of(const EnergyTerms& e) {
 }
 
 constexpr double kNoBound = 1e300;
+// The fast search's last polish of a grown tree: every gene, small steps.
+constexpr int kPolishPopulation = 24, kPolishGenerations = 20;
 
 // The paper's energy terms of a design ranked by another objective.
 EnergyTerms with_published_energy(const EnergyTerms& ranked, EnergyTerms published) {
@@ -465,17 +468,26 @@ class Search {
   }
 
   void run_fast() {
-    const int root_gens = options_.fast_root_generations;
     budget_ = options_.fast_evaluation_budget;
     std::vector<Evolution> roots;
     for (NodeType type : {NodeType::PM, NodeType::VM}) {
       Configuration c;
       c.nodes.push_back(NodeSpec{type, -1, LinkageKind::Root, 0, 0, 0, false, 0});
-      roots.push_back(evolution(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true, 48, root_gens, 0.15));
+      roots.push_back(evolution(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true,
+                                options_.fast_root_population, options_.fast_root_generations, 0.15));
     }
-    Candidate current;
+    // The root that scores best alone grows. Growing the second best too,
+    // each on half the budget, did worse on the bench pairs (mean IoU 0.776
+    // against 0.785), and on twice the budget barely better (0.789).
+    Candidate root;
     for (const Candidate& found : evolve_together(std::move(roots)))
-      if (current.configuration.nodes.empty() || found.score < current.score) current = found;
+      if (root.configuration.nodes.empty() || found.score < root.score) root = found;
+    grow(root);
+  }
+
+  // Grows a tree from `current` one node at a time while a node pays for
+  // itself and the budget lasts, then polishes it.
+  void grow(Candidate current) {
     current = evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 12, 0.05);
     // Grow while there is budget left (counted, not timed: same seed, same design).
     while (evaluations_ < options_.fast_evaluation_budget) {
@@ -526,8 +538,9 @@ class Search {
         break;
       current = grown;
     }
-    budget_ = evaluations_ + 480;
-    evolve(current.configuration, current.genes, all_genes(current.configuration), false, 24, 20, 0.02);
+    budget_ = evaluations_ + kPolishPopulation * kPolishGenerations;
+    evolve(current.configuration, current.genes, all_genes(current.configuration), false, kPolishPopulation,
+           kPolishGenerations, 0.02);
   }
 
   void run_paper() {

@@ -231,5 +231,22 @@ TEST(Refinement, LeavesNoStripNarrowerThanAKnifeCuts) {
   }
 }
 
+TEST(Refinement, CutsEveryPatchOfASolvedDesign) {
+  // A solved balloon-to-rocket design, unrefined. Snapping the cut outlines
+  // onto their patches once folded a vertex back past its neighbour by a
+  // fraction of a micrometre; three patches were then kept whole as
+  // "crossing themselves", 844 mm^2 of redundant paper among them.
+  Design design = read_design(fixture_path("refine_folded_spike"), Derived::Recompute);
+  simulate(design);
+  const std::string pictures = std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/";
+  Pattern source = load_pattern(pictures + "balloon.png");
+  Pattern target = load_pattern(pictures + "rocket.png");
+  place_on_page(source, target);
+  const RefinementReport report = refine(design, source, target);
+  for (const auto& kept : report.kept_whole) ADD_FAILURE() << "kept whole: " << kept.why;
+  EXPECT_GE(report.cropped_patches.size(), 8u);
+  EXPECT_LT(report.after.redundant[1], 0.8 * report.before.redundant[1]);
+}
+
 }  // namespace
 }  // namespace popup::testing

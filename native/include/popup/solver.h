@@ -76,6 +76,7 @@ struct SolveOptions {
   int ga_levels = 1024;  // integer values per parameter
   bool greedy_acceleration = true;
   // The fast search's effort.
+  int fast_root_population = 48;
   int fast_root_generations = 30;
   int fast_screen_samples = 10;
   long long fast_evaluation_budget = 10000;  // growth stops once this many are spent
