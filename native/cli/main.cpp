@@ -38,7 +38,7 @@ constexpr const char* kUsage =
     "  simulate DESIGN.json -o OUT.json [--samples N]   recompute the motion from the linkage tree\n"
     "  check DESIGN.json [--ground-collision on|off]     invariants, degrees of freedom, collisions\n"
     "  solve SOURCE TARGET -o DESIGN.json [options]      design a pop-up from two pictures\n"
-    "  paint DESIGN.json -o OUT.json [--dpi N] [--redundant-paint average|page]\n"
+    "  paint DESIGN.json -o OUT.json [--dpi N] [--redundant-paint page|average]\n"
     "                                                    paint both faces of every patch\n"
     "  blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg]  the printable pieces, to cut, fold and glue\n"
     "\n"
@@ -78,15 +78,15 @@ constexpr const char* kSolveUsageTail =
     "written, marked as colliding).\n";
 
 constexpr const char* kPaintUsage =
-    "usage: popup-book paint DESIGN.json -o OUT.json [--dpi N] [--redundant-paint average|page]\n"
+    "usage: popup-book paint DESIGN.json -o OUT.json [--dpi N] [--redundant-paint page|average]\n"
     "\n"
     "Paints both faces of every patch from the design's two pictures (the face\n"
     "rules of the paper's section 4.4) at N dots per inch (default 300; less\n"
     "for a preview), and the page under the pop-up where a picture shows\n"
     "through; writes one PNG per face (and page.png) into OUT_textures/ beside\n"
     "OUT.json and the design, referencing them, to OUT.json. Paper that no\n"
-    "picture covers is painted the average colour of the two pictures, as the\n"
-    "paper does, or with --redundant-paint page the page's own colour.\n";
+    "picture covers is painted the page's own colour, or with --redundant-paint\n"
+    "average the average colour of the two pictures, as the paper does.\n";
 
 constexpr const char* kBlueprintUsage =
     "usage: popup-book blueprint DESIGN.json -o OUT.pdf [--svg OUT.svg] [--paper a4|letter] [--dpi N] [--duplex]\n"

@@ -81,8 +81,8 @@ std::vector<OptionSpec> make_table() {
              "Dots per inch of the painted faces (300 for print, less for a quick preview)"),
       choice("redundant_paint", "paint", "--redundant-paint", to_string(paint.redundant), {"average", "page"},
              "Redundant Paint",
-             "Colour of paper that no picture covers: the average of the two pictures (as published) or the "
-             "page's own colour"),
+             "Colour of paper that no picture covers: the page's own colour, so that it blends into the page, "
+             "or the average of the two pictures (as published)"),
       choice("paper", "blueprint", "--paper", to_string(blueprint.paper), {"a4", "letter"}, "Paper",
              "The sheets the blueprint is printed on"),
       number(Int, "blueprint_dpi", "blueprint", "--dpi", blueprint.dpi, 30, 1200, "dpi", "Print Resolution",

@@ -170,6 +170,24 @@ Paths offset(const Paths& shape, double mm) {
   return out;
 }
 
+// The least glue two pieces need: the part of `allowed` within a growing
+// distance of `seed` (paper the piece keeps), until it covers `least` mm^2.
+// Nothing when all of `allowed` is too little.
+std::optional<Region> glue_near(const Region& seed, const Region& allowed, double least) {
+  const Paths from = to_paths(to_polygons(seed)), within = to_paths(to_polygons(allowed));
+  for (double reach = 1.0; reach <= 64.0; reach *= 2.0) {
+    const Paths glue = boolean(ClipperLib::ctIntersection, offset(from, reach), within);
+    double area = 0.0;
+    for (const ClipperLib::Path& path : glue) area += ClipperLib::Area(path) / (kScale * kScale);
+    if (area < least) continue;
+    Region region, holes;
+    for (const ClipperLib::Path& path : glue) join(ClipperLib::Orientation(path) ? region : holes, to_polygon(path));
+    region.difference(holes);
+    return region;
+  }
+  return std::nullopt;
+}
+
 // The paper a person can cut out of `wanted`, within `whole`: strips
 // narrower than the knife's width dropped (unless `must_keep`), notches
 // narrower than the craft limit filled, holes filled; the pieces' outer
@@ -377,7 +395,8 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   }
   // Glue: a piece and its host need enough of their overlap to hold. Where
   // both keep paper anyway is the first choice: it adds nothing either
-  // shows. Else where either keeps paper; else the whole overlap.
+  // shows. Else as little more as holds, next to the paper the piece keeps.
+  // A piece left whole (the pull-tab's) keeps its whole overlap.
   for (const Patch& piece : m.patches) {
     if (piece.glued_to < 0) continue;
     const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
@@ -386,19 +405,29 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     Region host_region;
     join(host_region, host.polygon);
     overlap.intersection(host_region);
-    Region both = overlap;
-    both.intersection(wanted[static_cast<size_t>(piece.id)]);
-    both.intersection(wanted[static_cast<size_t>(host.id)]);
     Region glue = overlap;
-    Region either = wanted[static_cast<size_t>(piece.id)];
-    either.join(wanted[static_cast<size_t>(host.id)]);
-    glue.intersection(either);
-    if (croppable(piece) && exact::area(both) >= options.min_glue_mm2) {
-      glue = both;
-    } else if (!croppable(piece) || exact::area(glue) < options.min_glue_mm2) {
-      // Too little to hold, or a piece left whole (the pull-tab's): the
-      // whole overlap, and a knife's width around the piece, so that what
-      // only touches its host (a flat tab across a hinge line) still does.
+    glue.intersection(wanted[static_cast<size_t>(piece.id)]);
+    glue.intersection(wanted[static_cast<size_t>(host.id)]);
+    std::optional<Region> enough;
+    if (croppable(piece) && exact::area(glue) < options.min_glue_mm2) {
+      Region either = wanted[static_cast<size_t>(piece.id)];
+      either.join(wanted[static_cast<size_t>(host.id)]);
+      either.intersection(overlap);
+      // Grown from the paper the piece keeps, or, when it keeps none, from
+      // one point of the overlap: the least glue that holds it.
+      Region seed = wanted[static_cast<size_t>(piece.id)];
+      if (seed.is_empty()) {
+        const std::vector<Polygon2> start = to_polygons(either.is_empty() ? overlap : either);
+        if (!start.empty()) join(seed, strip(start.front().front(), start.front().front() + Vec2(0.5, 0.0), 0.5));
+      }
+      enough = glue_near(seed, either, options.min_glue_mm2);
+      if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2);
+      if (enough) glue.join(*enough);
+    }
+    if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
+      // A piece left whole, or one that only touches its host (a flat tab
+      // across a hinge line): the whole overlap, and a knife's width around
+      // the piece, so that it still does.
       glue = overlap;
       for (size_t i = 0; i < piece.polygon.size(); ++i)
         join(glue, strip(piece.polygon[i], piece.polygon[(i + 1) % piece.polygon.size()], options.craft.min_strip_mm));

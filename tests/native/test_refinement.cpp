@@ -174,7 +174,8 @@ TEST(Refinement, PaperSeenInsideAPictureIsNeverCut) {
 
 TEST(Refinement, KeepsTheGlueOfEveryGluedPatch) {
   // ep_on_pm: extended patches glued onto the root; pictures far narrower
-  // than the paper still leave every glued patch enough glue on its host.
+  // than the paper still leave every glued patch enough glue on its host,
+  // and no more than it needs.
   Design design = example("ep_on_pm");
   simulate(design);
   Pattern source = load_pattern(write_picture("glue_source", [](double x, double y) { return std::abs(x) <= 5 && std::abs(y) <= 5; }));
@@ -193,8 +194,11 @@ TEST(Refinement, KeepsTheGlueOfEveryGluedPatch) {
         overlap_area(whole.mechanism.patches[static_cast<size_t>(p.id)].polygon,
                      whole.mechanism.patches[static_cast<size_t>(p.glued_to)].polygon);
     // Glue on both pieces: at least the minimum, or all there was.
-    EXPECT_GE(overlap_area(p.polygon, base.polygon) + 1e-6, std::min(options.min_glue_mm2, overlap_before))
-        << "patch " << p.id;
+    const double glue = overlap_area(p.polygon, base.polygon);
+    EXPECT_GE(glue + 1e-6, std::min(options.min_glue_mm2, overlap_before)) << "patch " << p.id;
+    // And little more: the extended patches lie outside both pictures, so
+    // each keeps its glue and nothing else (it had 262-438 mm^2 of overlap).
+    if (p.role == PatchRole::Extended) EXPECT_LE(area(p.polygon), 2.0 * options.min_glue_mm2) << "patch " << p.id;
   }
 }
 

@@ -6,9 +6,9 @@
 //   - a face seen in one state only takes that state's picture whole;
 //   - a face seen in neither takes the source picture;
 //   - wherever the chosen picture has no shape (a redundant region), the
-//     average colour of the two patterns, as the paper does, or the page's
-//     own colour, so that paper left standing where no picture is blends
-//     into the page (PaintOptions::redundant);
+//     page's own colour, so that paper left standing where no picture is
+//     blends into the page, or the average colour of the two patterns, as
+//     the paper does (PaintOptions::redundant);
 //   - unrepresented regions (a picture's shape that no patch covers) are
 //     painted on the page under the pop-up.
 // Images live in each patch's own flat frame (the layout at t = 0, seen from
@@ -34,7 +34,11 @@ inline Eigen::Vector4d page_colour() { return {0.93, 0.91, 0.86, 1.0}; }
 
 struct PaintOptions {
   double dpi = 300.0;        // 300 for print, less for a preview
-  RedundantPaint redundant = RedundantPaint::Average;
+  // Page by default: from above, the add-on's renders of the nine bench
+  // pairs differ from the pictures laid on the page by 0.059 (mean absolute
+  // RGB, 0..1) against 0.073 with the average colour, lower on 17 of the 18
+  // flat states (scripts/redundant_paint_study.py).
+  RedundantPaint redundant = RedundantPaint::Page;
   double visibility_mm = 0.25;  // resolution of the visibility rasters behind the rules
 };
 
