@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "popup/error.h"
+#include "popup/genetic_operators.h"
 #include "popup/motion.h"
 #include "popup/option_table.h"
 #include "popup/worker_pool.h"
@@ -95,7 +96,6 @@ SearchSpace search_space(const Pattern& source, const Pattern& target, const Sol
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using Genes = std::vector<double>;
 
 // Ranks: collision-free designs first, then colliding ones, then invalid.
 struct Score {
@@ -112,6 +112,8 @@ Score score_of(const EnergyTerms& e) {
 }
 
 constexpr double kNoBound = 1e300;
+// The paper GA's mutation: a normal step of this size on each gene.
+constexpr double kMutationStep = 0.1;
 // The fast search's last polish of a grown tree: every gene, small steps.
 constexpr int kPolishPopulation = 24, kPolishGenerations = 20;
 
@@ -568,8 +570,7 @@ class Search {
   // The paper's GA on integer genes, with good vertices frozen between runs.
   void genetic_algorithm(const Configuration& c) {
     const int n = c.gene_count();
-    const double levels = options_.ga_levels - 1;
-    auto quantise = [&](double g) { return std::round(std::clamp(g, 0.0, 1.0) * levels) / levels; };
+    const int levels = options_.ga_levels;
     std::vector<bool> frozen(static_cast<size_t>(n), false);
     Candidate best;
     for (int run = 0; run < options_.ga_runs; ++run) {
@@ -577,27 +578,19 @@ class Search {
       std::vector<Genes> population;
       for (int i = 0; i < options_.ga_population; ++i) {
         Genes g = random_genes(n);
-        for (int k = 0; k < n; ++k) g[k] = frozen[k] && !best.genes.empty() ? best.genes[k] : quantise(g[k]);
+        for (int k = 0; k < n; ++k) g[k] = frozen[k] && !best.genes.empty() ? best.genes[k] : quantise(g[k], levels);
         population.push_back(std::move(g));
       }
       std::vector<Score> scores = evaluate_distinct(c, population, known);
       for (int generation = 1; generation < options_.ga_generations; ++generation) {
-        auto tournament = [&]() -> const Genes& {
-          const size_t a = pick(population.size());
-          const size_t b = pick(population.size());
-          return scores[a] < scores[b] ? population[a] : population[b];
-        };
+        auto better = [&](size_t a, size_t b) { return scores[a] < scores[b]; };
         std::vector<Genes> next;
         while (static_cast<int>(next.size()) < options_.ga_population) {
-          Genes x = tournament(), y = tournament();
-          if (uniform() < options_.ga_crossover && n > 1) {
-            const int cut = 1 + static_cast<int>(pick(static_cast<size_t>(n - 1)));
-            for (int k = cut; k < n; ++k) std::swap(x[k], y[k]);
-          }
+          Genes x = population[tournament(population.size(), rng_, better)];
+          Genes y = population[tournament(population.size(), rng_, better)];
+          if (uniform() < options_.ga_crossover) single_point_crossover(x, y, rng_);
           for (Genes* g : {&x, &y}) {
-            if (uniform() < options_.ga_mutation)
-              for (int k = 0; k < n; ++k)
-                if (!frozen[k]) (*g)[k] = quantise((*g)[k] + normal(0.1));
+            if (uniform() < options_.ga_mutation) mutate(*g, frozen, kMutationStep, levels, rng_);
             next.push_back(std::move(*g));
           }
         }
