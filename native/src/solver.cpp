@@ -39,6 +39,7 @@ void SolveOptions::validate() const {
   require_in_range("time_limit", time_limit_s);
   if (!(fast_seen_weight >= 0 && fast_seen_weight <= 100)) throw Error("the fast preset's seen weight must be within 0..100");
   range("the fast preset's root population", fast_root_population, 4, 10000);
+  range("the search's constraint samples", search_constraint_samples, 3, 10000);
   range("GA runs", ga_runs, 1, 1000);
   range("GA generations", ga_generations, 1, 100000);
   range("GA population", ga_population, 2, 1000000);
@@ -254,7 +255,7 @@ class Search {
     space_ = search_space(source, target, options);
     threads_ = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     pool_ = std::make_unique<WorkerPool>(threads_);
-    build_.constraint_samples = 61;
+    build_.constraint_samples = options.search_constraint_samples;
     // Auto takes the GPU only where it was measured faster (native/cuda/
     // NOTES.md, one H100 beside 16 cores): the paper preset's populations.
     // The fast preset's batches are too small to pay for the transfers.

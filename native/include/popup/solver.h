@@ -61,9 +61,11 @@ struct SolveOptions {
   double time_limit_s = 0.0;  // 0: none
   int alternatives = 3;       // designs returned, ranked: 1..20
   PullTabOptions pull_tab;
-  // Energy while searching: collisions on a coarse sampling.
+  // Energy while searching: collisions on a coarse sampling, and the motion
+  // checked at fewer pull angles than a design reported (BuildOptions).
   double search_raster_mm = 1.5;
   double search_collision_step_mm = 2.0;
+  int search_constraint_samples = 61;
   // Energy of the designs reported.
   double final_raster_mm = 1.0;
   double final_collision_step_mm = 0.1;
