@@ -458,10 +458,12 @@ void place_on_page(Pattern& source, Pattern& target, const PageOptions& page) {
     if (pattern->image.empty())
       throw Error("cannot place a pattern without a picture on the page");
 
-  double mm_per_px = std::numeric_limits<double>::infinity();
-  for (const Pattern* pattern : {&source, &target})
-    mm_per_px = std::min({mm_per_px, room_x / pattern->width_px(), room_y / pattern->height_px()});
+  // Each picture as large as the margins allow: pictures of one size share
+  // a scale (drawn on one canvas, their shapes keep their sizes); between
+  // sizes a pixel is no common unit, and one scale for both made a 512-pixel
+  // robot beside a 12000-pixel car a speck of 8 mm.
   for (Pattern* pattern : {&source, &target}) {
+    const double mm_per_px = std::min(room_x / pattern->width_px(), room_y / pattern->height_px());
     pattern->placement.mm_per_px = mm_per_px;
     // Centred: the top-left corner is half the picture left of and above the origin.
     pattern->placement.origin_mm =

@@ -342,28 +342,39 @@ TEST_F(PatternTest, LargePictureIsAnalysedAtReducedSize) {
   EXPECT_FALSE(pattern.inside(pixel_centre(pattern, 100, 100)));
 }
 
-TEST_F(PatternTest, PlacementSharesOneScaleAndCentresBoth) {
+TEST_F(PatternTest, PlacementFitsEachPictureAndCentresBoth) {
   Pattern wide = load_pattern(write("wide.png", disk(400, 200, {200, 100}, 90)));
   Pattern tall = load_pattern(write("tall.png", disk(100, 300, {50, 150}, 45)));
   PageOptions page;  // 210 x 210 mm, 10 mm margin: 190 mm of room
   place_on_page(wide, tall, page);
 
+  // Each as large as the margins allow: the wide one by its width, the tall
+  // one by its height (a pixel of one is no unit of the other).
   EXPECT_DOUBLE_EQ(wide.placement.mm_per_px, 190.0 / 400.0);
-  EXPECT_DOUBLE_EQ(tall.placement.mm_per_px, wide.placement.mm_per_px);
+  EXPECT_DOUBLE_EQ(tall.placement.mm_per_px, 190.0 / 300.0);
 
   const Eigen::Vector4d w = wide.bounds_mm();
-  EXPECT_NEAR(w[0], -95.0, 1e-9);  // the wider fits the margins exactly
+  EXPECT_NEAR(w[0], -95.0, 1e-9);
   EXPECT_NEAR(w[2], 95.0, 1e-9);
   EXPECT_NEAR(w[1], -47.5, 1e-9);
   EXPECT_NEAR(w[3], 47.5, 1e-9);
   const Eigen::Vector4d t = tall.bounds_mm();
   EXPECT_NEAR(t[0], -t[2], 1e-9);  // centred
-  EXPECT_NEAR(t[1], -t[3], 1e-9);
-  EXPECT_NEAR(t[2] - t[0], 100 * 190.0 / 400.0, 1e-9);
-  EXPECT_NEAR(t[3] - t[1], 300 * 190.0 / 400.0, 1e-9);
-  EXPECT_LE(t[3], 95.0);
+  EXPECT_NEAR(t[1], -95.0, 1e-9);
+  EXPECT_NEAR(t[3], 95.0, 1e-9);
+  EXPECT_NEAR(t[2] - t[0], 100 * 190.0 / 300.0, 1e-9);
   // The top-left corner of the picture is the placement origin.
   EXPECT_TRUE(tall.to_page(Vec2(0, 0)).isApprox(Vec2(t[0], t[3])));
+}
+
+TEST_F(PatternTest, PicturesOfOneSizeShareOneScale) {
+  // A disk and a smaller one on canvases of one size: their sizes on the
+  // page keep their ratio.
+  Pattern big = load_pattern(write("big.png", disk(300, 200, {150, 100}, 90)));
+  Pattern small = load_pattern(write("small.png", disk(300, 200, {150, 100}, 30)));
+  place_on_page(big, small);
+  EXPECT_DOUBLE_EQ(big.placement.mm_per_px, small.placement.mm_per_px);
+  EXPECT_NEAR(small.shape_area_mm2() / big.shape_area_mm2(), 1.0 / 9.0, 0.01);
 }
 
 TEST_F(PatternTest, PlacementOnATallPageUsesTheHeight) {
@@ -374,7 +385,9 @@ TEST_F(PatternTest, PlacementOnATallPageUsesTheHeight) {
   page.height_mm = 100.0;
   page.margin_mm = 5.0;
   place_on_page(a, b, page);
-  EXPECT_DOUBLE_EQ(a.placement.mm_per_px, 90.0 / 300.0);  // b's height decides
+  EXPECT_DOUBLE_EQ(a.placement.mm_per_px, 90.0 / 200.0);  // the page's height decides
+  EXPECT_DOUBLE_EQ(b.placement.mm_per_px, 90.0 / 300.0);
+  EXPECT_NEAR(a.bounds_mm()[3], 45.0, 1e-9);
   EXPECT_NEAR(b.bounds_mm()[3], 45.0, 1e-9);
 }
 

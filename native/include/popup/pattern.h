@@ -115,8 +115,8 @@ struct PageOptions {
   double margin_mm = 10.0;
 };
 
-// Places both pictures on one page: one scale for both, chosen so that both
-// whole pictures fit inside the margins, each centred on the page.
+// Places both pictures on one page, each centred and as large as the
+// margins allow (pictures of one size share one scale).
 void place_on_page(Pattern& source, Pattern& target, const PageOptions& page = {});
 
 }  // namespace popup
