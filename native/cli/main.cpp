@@ -10,8 +10,7 @@
 #include <vector>
 
 #include "popup/blueprint_writer.h"
-#include "popup/collision.h"
-#include "popup/degrees_of_freedom.h"
+#include "popup/design_check.h"
 #include "popup/design_file.h"
 #include "popup/design_from_pictures.h"
 #include "popup/design_painting.h"
@@ -199,45 +198,40 @@ int check_command(int argc, char** argv) {
   if (args.positional.size() != 1) throw UsageError{"check takes one design file"};
   const popup::Design design = popup::read_design(args.positional[0]);
   const popup::Mechanism& m = design.mechanism;
-  popup::CollisionOptions collision;
-  collision.ground_collision = design.ground_collision();
+  popup::DesignCheckOptions options;
   if (args.flags.count("--ground-collision")) {
     const std::string v = args.flags.at("--ground-collision");
     if (v != "on" && v != "off") throw UsageError{"--ground-collision takes on or off, not '" + v + "'"};
-    collision.ground_collision = v == "on";
+    options.ground_collision = v == "on";
   }
-  if (args.flags.count("--max-step")) collision.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
+  if (args.flags.count("--max-step"))
+    options.collision.max_step_mm = positive_number("--max-step", args.flags.at("--max-step"));
 
   std::cout << args.positional[0] << ": " << design.tree.nodes.size() << " linkage tree nodes ("
             << design.tree.mechanism_count() << " mechanisms, " << design.tree.extended_patch_count()
             << " extended patches), " << design.tree.parameter_count() << " parameters, " << m.patches.size()
             << " patches, " << m.hinges.size() << " hinges, " << m.slits.size() << " slits\n";
-  bool ok = true;
-  const popup::DegreesOfFreedom dof = popup::degrees_of_freedom(m);
+  const popup::DesignCheck check = popup::check_design(design, options);
+  const popup::DegreesOfFreedom& dof = check.degrees_of_freedom;
   std::cout << "degrees of freedom: " << dof.value() << " (" << dof.moving_bodies << " moving bodies, " << dof.joints
             << " joints)  " << verdict(dof.value() == 1) << "\n";
-  ok = ok && dof.value() == 1;
 
-  popup::MotionOptions sampling;
-  sampling.max_step_mm = 1.0;
-  const popup::Motion motion = popup::sample_motion(m, sampling);
-  const popup::InvariantReport inv = popup::check_invariants(m, motion);
-  std::printf("rigid patches:        error %.2e  %s\n", inv.max_rigidity_error, verdict(inv.max_rigidity_error <= 1e-9));
-  std::printf("hinges shared:        gap %.2e mm  %s\n", inv.max_hinge_gap_mm, verdict(inv.max_hinge_gap_mm <= 1e-6));
-  std::printf("flat end states:      %.2e mm  %s\n", inv.max_flatness_mm, verdict(inv.max_flatness_mm <= 1e-6));
-  std::printf("hinges turn by pi:    error %.2e rad  %s\n", inv.max_hinge_turn_error, verdict(inv.max_hinge_turn_error <= 1e-6));
-  std::printf("V-fold angles:        error %.2e  %s\n", inv.max_vm_angle_error, verdict(inv.max_vm_angle_error <= 1e-9));
-  std::printf("slide lines:          error %.2e  %s\n", inv.max_slide_line_error, verdict(inv.max_slide_line_error <= 1e-9));
+  const popup::InvariantReport& inv = check.invariants;
+  const popup::InvariantTolerances& tol = options.tolerances;
+  std::printf("rigid patches:        error %.2e  %s\n", inv.max_rigidity_error, verdict(inv.max_rigidity_error <= tol.rigidity));
+  std::printf("hinges shared:        gap %.2e mm  %s\n", inv.max_hinge_gap_mm, verdict(inv.max_hinge_gap_mm <= tol.hinge_gap_mm));
+  std::printf("flat end states:      %.2e mm  %s\n", inv.max_flatness_mm, verdict(inv.max_flatness_mm <= tol.flatness_mm));
+  std::printf("hinges turn by pi:    error %.2e rad  %s\n", inv.max_hinge_turn_error, verdict(inv.max_hinge_turn_error <= tol.hinge_turn));
+  std::printf("V-fold angles:        error %.2e  %s\n", inv.max_vm_angle_error, verdict(inv.max_vm_angle_error <= tol.angle));
+  std::printf("slide lines:          error %.2e  %s\n", inv.max_slide_line_error, verdict(inv.max_slide_line_error <= tol.slide_line));
   for (const std::string& f : inv.failures) std::cout << "  " << f << "\n";
-  ok = ok && inv.ok();
 
-  const popup::CollisionReport report = popup::find_collisions(m, collision);
+  const popup::CollisionReport& report = check.collisions;
   std::cout << "collisions (" << report.samples << " states, page "
-            << (collision.ground_collision ? "is an obstacle" : "not an obstacle") << "): "
+            << (check.ground_collision ? "is an obstacle" : "not an obstacle") << "): "
             << (report.collision_free ? "none" : std::to_string(report.collisions.size()) + " pairs") << "  "
             << verdict(report.collision_free) << "\n"
             << report.describe(m);
-  ok = ok && report.collision_free;
   // Fidelity is what a reader sees, not a check of the mechanism: it is
   // printed, never failed.
   try {
@@ -248,8 +242,8 @@ int check_command(int argc, char** argv) {
   } catch (const popup::Error& e) {
     std::cout << "fidelity: unknown (" << e.what() << ")\n";
   }
-  std::cout << (ok ? "all checks passed\n" : "some checks FAILED\n");
-  return ok ? 0 : 1;
+  std::cout << (check.ok() ? "all checks passed\n" : "some checks FAILED\n");
+  return check.ok() ? 0 : 1;
 }
 
 std::string shown(double v) {

@@ -10,7 +10,7 @@
 #include "popup/collision.h"
 #include "popup/error.h"
 #include "popup/motion.h"
-#include "popup/worker_pool.h"
+#include "worker_pool.h"
 
 namespace popup {
 
@@ -172,8 +172,7 @@ std::vector<EnergyTerms> GpuEvaluator::evaluate(const std::vector<const Mechanis
   // Ea and Ef, then (where the bound allows) the covered outlines' descriptors, on the CPU.
   const cuda::Grid& grid = impl_->grid;
   const size_t pixels = static_cast<size_t>(grid.width) * grid.height;
-  CollisionOptions collision = options.collision;
-  collision.ground_collision = options.ground_collision;
+  const CollisionOptions& collision = options.collision;
   MotionOptions sampling;
   sampling.min_samples = collision.min_samples;
   sampling.max_step_mm = collision.max_step_mm;

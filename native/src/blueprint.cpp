@@ -86,12 +86,6 @@ std::string fmt(double v, int decimals = 1) {
   return out.str();
 }
 
-Vec2 centroid(const Polygon2& polygon) {
-  Vec2 sum = Vec2::Zero();
-  for (const Vec2& v : polygon) sum += v;
-  return sum / static_cast<double>(polygon.size());
-}
-
 Polygon2 mapped(const Affine2& f, const Polygon2& polygon) {
   Polygon2 out;
   for (const Vec2& v : polygon) out.push_back(f(v));
@@ -126,19 +120,6 @@ Affine2 flat_to_sheet() {
   Affine2 f;
   f.linear << 1, 0, 0, -1;
   return f;
-}
-
-bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance) {
-  if (contains(polygon, p)) return true;
-  const size_t n = polygon.size();
-  for (size_t i = 0; i < n; ++i) {
-    const Vec2& a = polygon[i];
-    const Vec2& b = polygon[(i + 1) % n];
-    const Vec2 ab = b - a;
-    const double t = std::clamp(ab.dot(p - a) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
-    if ((a + t * ab - p).norm() <= tolerance) return true;
-  }
-  return false;
 }
 
 // The side of the line a->b the polygon lies on: +1 left, -1 right, 0 both.
@@ -360,18 +341,7 @@ struct Layouter {
     add_glue_area_joints();
   }
 
-  std::string patch_name(int id) const {
-    const Patch& p = m.patches[id];
-    const std::string t = "T" + std::to_string(p.index);
-    switch (p.role) {
-      case PatchRole::Ground: return "ground";
-      case PatchRole::Tab: return "pull-tab " + t;
-      case PatchRole::Extended: return "EP " + std::to_string(p.node);
-      case PatchRole::Slide: return "SM " + std::to_string(p.node) + " slide";
-      case PatchRole::Mechanism: break;
-    }
-    return std::string(to_string(design.tree.nodes[p.node].type)) + " " + std::to_string(p.node) + " " + t;
-  }
+  std::string patch_name(int id) const { return popup::patch_name(m.patches[id]); }
   std::string piece_name(int id) const { return "piece " + std::to_string(part_of[id]) + " (" + patch_name(id) + ")"; }
 
   bool hinged(int a, int b) const {

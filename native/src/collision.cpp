@@ -242,23 +242,28 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
   return report;
 }
 
+std::vector<std::string> CollisionReport::messages(const Mechanism& m) const {
+  auto name = [&](int p) { return p < 0 ? std::string("the page") : describe_patch(m.patches[p]); };
+  std::vector<std::string> out;
+  for (const Collision& c : collisions) {
+    std::ostringstream line;
+    line << name(c.patches[0]) << " passes through " << name(c.patches[1]) << " for t in [" << c.first_t << ", "
+         << c.last_t << "]";
+    out.push_back(line.str());
+  }
+  if (!step_bound_met) {
+    std::ostringstream line;
+    line << "the motion was sampled with steps up to " << largest_step_mm
+         << " mm (the sample limit was reached): collisions are not ruled out";
+    out.push_back(line.str());
+  }
+  return out;
+}
+
 std::string CollisionReport::describe(const Mechanism& m) const {
-  std::ostringstream out;
-  auto name = [&](int p) {
-    if (p < 0) return std::string("the page");
-    const Patch& patch = m.patches[p];
-    std::string s = "patch " + std::to_string(p) + " (" + to_string(patch.role);
-    if (patch.node >= 0) s += ", node " + std::to_string(patch.node);
-    if (patch.index > 0) s += ", T" + std::to_string(patch.index);
-    return s + ")";
-  };
-  for (const Collision& c : collisions)
-    out << name(c.patches[0]) << " passes through " << name(c.patches[1]) << " for t in [" << c.first_t << ", "
-        << c.last_t << "]\n";
-  if (!step_bound_met)
-    out << "the motion was sampled with steps up to " << largest_step_mm
-        << " mm (the sample limit was reached): collisions are not ruled out\n";
-  return out.str();
+  std::string out;
+  for (const std::string& line : messages(m)) out += line + "\n";
+  return out;
 }
 
 }  // namespace popup

@@ -321,6 +321,7 @@ json to_json(const Design& d) {
     json polygon = json::array();
     for (const Vec2& v : p.polygon) polygon.push_back(point(v));
     patches.push_back({{"id", p.id},
+                       {"name", patch_name(p)},
                        {"role", to_string(p.role)},
                        {"node", p.node < 0 ? json(nullptr) : json(p.node)},
                        {"index", p.index},

@@ -286,9 +286,7 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
   if (give_up(terms, give_up_at)) return terms;
   terms.collision_free = true;
   if (options_.check_collisions) {
-    CollisionOptions collision = options_.collision;
-    collision.ground_collision = options_.ground_collision;
-    terms.collision_free = find_collisions(m, collision).collision_free;
+    terms.collision_free = find_collisions(m, options_.collision).collision_free;
     if (!terms.collision_free) {
       terms.E += kCollisionPenalty;
       terms.objective += kCollisionPenalty;

@@ -80,7 +80,7 @@ InvariantReport check_invariants(const Mechanism& m, const Motion& motion, const
           "a mechanism hinge does not turn by exactly pi (off by " + fmt(r.max_hinge_turn_error) + " rad)");
   require(r.max_vm_angle_error <= tol.angle,
           "a V-fold breaks angle(h1,h4) = angle(h2,h3), angle(h1,h2) = angle(h3,h4) or its common apex");
-  require(r.max_slide_line_error <= 1e-9,
+  require(r.max_slide_line_error <= tol.slide_line,
           "a slide hinge or slit is not parallel to its PM's hinges or not through its VM's apex");
   return r;
 }

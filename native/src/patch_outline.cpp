@@ -7,18 +7,6 @@
 
 namespace popup {
 
-std::string describe_patch(const Patch& patch) {
-  std::string what;
-  switch (patch.role) {
-    case PatchRole::Ground: what = "the ground, T1 of node 0"; break;
-    case PatchRole::Tab: what = "the pull-tab's T" + std::to_string(patch.index); break;
-    case PatchRole::Mechanism: what = "T" + std::to_string(patch.index) + " of node " + std::to_string(patch.node); break;
-    case PatchRole::Extended: what = "the extended patch of node " + std::to_string(patch.node); break;
-    case PatchRole::Slide: what = "the slide patch of node " + std::to_string(patch.node); break;
-  }
-  return "patch " + std::to_string(patch.id) + " (" + what + ")";
-}
-
 namespace {
 
 // A segment runs along a boundary when points all along it lie on it.

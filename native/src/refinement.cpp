@@ -8,7 +8,7 @@
 #include <list>
 
 #include "exact_polygons.h"
-#include "popup/collision.h"
+#include "popup/design_check.h"
 #include "popup/error.h"
 #include "popup/flat_state.h"
 #include "popup/invariants.h"
@@ -290,22 +290,13 @@ struct FailedCheck {
 };
 
 FailedCheck failed_check(const Design& design) {
-  const Motion motion = sample_motion(design.mechanism);
-  const InvariantReport invariants = check_invariants(design.mechanism, motion);
-  if (!invariants.ok()) return {"the kinematic invariants fail: " + invariants.failures.front(), {}};
-  CollisionOptions collision;
-  collision.ground_collision = design.ground_collision();
-  const CollisionReport report = find_collisions(design.mechanism, collision);
-  if (!report.collision_free) {
-    const Collision& c = report.collisions.front();
-    const Patch& a = design.mechanism.patches[static_cast<size_t>(c.patches[0])];
-    std::string why = describe_patch(a) + " collides with ";
-    why += c.patches[1] < 0 ? std::string("the page") : describe_patch(design.mechanism.patches[static_cast<size_t>(c.patches[1])]);
-    std::vector<int> at_fault = {c.patches[0]};
-    if (c.patches[1] >= 0) at_fault.push_back(c.patches[1]);
-    return {why, at_fault};
-  }
-  return {};
+  const DesignCheck check = check_design(design);
+  if (check.ok()) return {};
+  FailedCheck failed{check.failures.front(), {}};
+  if (check.kinematics_ok() && !check.collisions.collisions.empty())
+    for (int p : check.collisions.collisions.front().patches)
+      if (p >= 0) failed.patches.push_back(p);
+  return failed;
 }
 
 // The paper each patch must keep whatever the pictures: hinge strips and

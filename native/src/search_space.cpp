@@ -63,12 +63,6 @@ std::pair<double, double> interval(double g0, double g1, double lo, double hi) {
   return {std::min(a, b), std::max(a, b)};
 }
 
-Vec2 centroid(const Polygon2& polygon) {
-  Vec2 sum = Vec2::Zero();
-  for (const Vec2& v : polygon) sum += v;
-  return sum / static_cast<double>(polygon.size());
-}
-
 const FourBar& bar_of(const Mechanism& m, int node) {
   for (const FourBar& bar : m.four_bars)
     if (bar.node == node) return bar;

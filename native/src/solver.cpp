@@ -12,7 +12,7 @@
 #include "popup/error.h"
 #include "popup/motion.h"
 #include "popup/option_table.h"
-#include "popup/worker_pool.h"
+#include "worker_pool.h"
 
 namespace popup {
 
@@ -59,7 +59,7 @@ EnergyOptions search_energy_options(const SolveOptions& options) {
   EnergyOptions search;
   set_objective(options, search);
   search.raster_mm = options.search_raster_mm;
-  search.ground_collision = options.ground_collision;
+  search.collision.ground_collision = options.ground_collision;
   search.collision.max_step_mm = options.search_collision_step_mm;
   search.collision.min_samples = 24;
   search.collision.max_samples = 256;  // a coarse look; the reported designs get the fine one
@@ -71,7 +71,7 @@ EnergyOptions final_energy_options(const SolveOptions& options) {
   EnergyOptions energy;
   set_objective(options, energy);
   energy.raster_mm = options.final_raster_mm;
-  energy.ground_collision = options.ground_collision;
+  energy.collision.ground_collision = options.ground_collision;
   energy.collision.max_step_mm = options.final_collision_step_mm;
   return energy;
 }

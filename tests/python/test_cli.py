@@ -171,9 +171,9 @@ def test_check_finds_coupler_crossing(cli):
     assert "some checks FAILED" in proc.stdout
     assert re.search(r"collisions \(\d+ states, page is an obstacle\): 2 pairs\s+FAIL", proc.stdout)
     # root rocker T4 against the child's coupler, and the child's T4 against the pull-tab's T4
-    assert re.search(r"patch 3 \(mechanism, node 0, T4\) passes through patch 6 \(mechanism, node 1, T3\)",
+    assert re.search(r"patch 3 \(T4 of node 0\) passes through patch 6 \(T3 of node 1\)",
                      proc.stdout)
-    assert re.search(r"patch 7 \(mechanism, node 1, T4\) passes through patch 11 \(tab, T4\)", proc.stdout)
+    assert re.search(r"patch 7 \(T4 of node 1\) passes through patch 11 \(pull-tab T4\)", proc.stdout)
     assert "degrees of freedom: 1 " in proc.stdout  # only the collision fails
 
 
@@ -183,7 +183,7 @@ def test_check_finds_patches_under_the_page(cli, tmp_path):
     assert proc.returncode == 1
     assert "page is an obstacle" in proc.stdout
     for patch in (5, 6, 7):
-        assert re.search(rf"patch {patch} \(mechanism, node 1, T\d\) passes through the page for t in", proc.stdout)
+        assert re.search(rf"patch {patch} \(T\d of node 1\) passes through the page for t in", proc.stdout)
     assert "passes through patch" not in proc.stdout  # nothing else collides
     assert "some checks FAILED" in proc.stdout
 

@@ -56,7 +56,11 @@ struct CollisionReport {
   int samples = 0;
   double largest_step_mm = 0.0;  // the largest vertex step between samples
   bool step_bound_met = true;
-  std::string describe(const Mechanism& mechanism) const;
+  // One line per colliding pair ("patch 3 (T4 of node 0) passes through the
+  // page for t in [0.2, 0.4]"), and why collisions are not ruled out when
+  // the sampling fell short.
+  std::vector<std::string> messages(const Mechanism& mechanism) const;
+  std::string describe(const Mechanism& mechanism) const;  // the messages, a line each
 };
 
 CollisionReport find_collisions(const Mechanism& mechanism, const CollisionOptions& options = {});

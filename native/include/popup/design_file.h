@@ -7,7 +7,8 @@
 //   options {ground_collision, ...}: what the design was made with
 //   linkage_tree {nodes [{id, type, parent, linkage, parent_hinge,
 //                 host_patch, slit_patch, reverse, parameters}], pull_tab}
-//   patches [{id, role, node, index, body, glued_to, polygon}]   (derived)
+//   patches [{id, name, role, node, index, body, glued_to, polygon}]  (derived;
+//            name: what the user sees, patch.h)
 //   hinges [{id, patches [i, j], line [[x, y], [x, y]], node, index}]
 //   slits [{patch, slide_patch, line}]
 //   motion {t [...], poses [[16 numbers row-major per patch] per t]}

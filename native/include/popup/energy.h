@@ -59,8 +59,7 @@ struct EnergyOptions {
   // bounding boxes grown by this fraction of their larger extent.
   double frame_margin = 0.05;
   ShapeContextOptions shape_context;  // 100 samples per contour
-  bool ground_collision = false;
-  CollisionOptions collision;
+  CollisionOptions collision;  // ground_collision: the page is an obstacle
   // Skip the collision check (the caller checks it itself).
   bool check_collisions = true;
 };

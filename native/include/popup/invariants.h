@@ -29,6 +29,7 @@ struct InvariantTolerances {
   double flatness_mm = 1e-6;
   double hinge_turn = 1e-6;
   double angle = 1e-9;
+  double slide_line = 1e-9;
 };
 
 InvariantReport check_invariants(const Mechanism& mechanism, const Motion& motion,

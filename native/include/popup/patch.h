@@ -26,6 +26,14 @@ struct Patch {
   int glued_side = 0;
 };
 
+// The name a user sees for a patch, the same in messages, on the blueprint and
+// in Blender: "ground", "T2 of node 1", "pull-tab T3", "extended patch of
+// node 2", "slide patch of node 4". Unique within a design.
+std::string patch_name(const Patch& patch);
+// A patch as messages name it: "patch 5 (T2 of node 1)" (the add-on swaps
+// the whole for the object's name).
+std::string describe_patch(const Patch& patch);
+
 // Part of the picture the pop-up shows: every patch but the pull-tab's.
 inline bool is_picture(const Patch& patch) { return patch.role != PatchRole::Tab; }
 

@@ -17,9 +17,6 @@ namespace popup {
 // Patch id -> its replacement outline (flat layout, mm).
 using Outlines = std::map<int, Polygon2>;
 
-// "patch 5 (T2 of node 1)", "patch 0 (the ground, T1 of node 0)", ...
-std::string describe_patch(const Patch& patch);
-
 // Replaces the patches' polygons; throws popup::Error on the first outline
 // that is not acceptable ("broken hinge", "slit outside", ...).
 void apply_outlines(Mechanism& mechanism, const Outlines& outlines, double tolerance_mm = 1e-3);
