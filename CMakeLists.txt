@@ -44,6 +44,9 @@ set(POPUP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conv
 file(GLOB POPUP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src/*.cpp)
 add_library(popup_core STATIC ${POPUP_SOURCES})
 target_include_directories(popup_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
+# native/src holds the headers no front end includes (worker_pool.h, exact_polygons.h): for the
+# library itself, its GPU code and the tests only.
+target_include_directories(popup_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/src)
 target_include_directories(popup_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json PRIVATE CGAL::CGAL PkgConfig::CAIRO PkgConfig::CLIPPER)
 target_compile_options(popup_core PRIVATE "$<$<COMPILE_LANGUAGE:CXX>:${POPUP_WARNINGS}>")
@@ -66,6 +69,7 @@ if(POPUP_CUDA)
   # needs no image codecs where it runs.
   add_executable(popup-gpu-bench native/cuda/bench.cpp)
   target_link_libraries(popup-gpu-bench PRIVATE popup_core)
+  target_include_directories(popup-gpu-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/src)
   target_link_options(popup-gpu-bench PRIVATE -Wl,--as-needed)
   target_compile_options(popup-gpu-bench PRIVATE ${POPUP_WARNINGS})
   set_target_properties(popup-gpu-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
@@ -96,7 +100,7 @@ if(POPUP_BUILD_TESTS)
   target_link_libraries(popup_tests PRIVATE popup_core opencv_shape GTest::gtest GTest::gtest_main)
   target_compile_options(popup_tests PRIVATE ${POPUP_WARNINGS})
   # native/cuda: the GPU-against-CPU comparison (plain C++) its test shares with popup-gpu-bench.
-  target_include_directories(popup_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/cuda)
+  target_include_directories(popup_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/cuda ${CMAKE_CURRENT_SOURCE_DIR}/native/src)
   target_compile_definitions(popup_tests PRIVATE
     POPUP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   include(GoogleTest)

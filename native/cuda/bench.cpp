@@ -17,7 +17,7 @@
 #include "popup/error.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
-#include "popup/worker_pool.h"
+#include "worker_pool.h"
 
 namespace {
 

@@ -23,7 +23,7 @@
 
 #include "popup/gpu_evaluation.h"
 #include "popup/solver.h"
-#include "popup/worker_pool.h"
+#include "worker_pool.h"
 
 namespace popup::gpu_check {
 

@@ -44,6 +44,12 @@ bool segments_touch(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, 
 
 }  // namespace
 
+Vec2 centroid(const Polygon2& polygon) {
+  Vec2 sum = Vec2::Zero();
+  for (const Vec2& v : polygon) sum += v;
+  return sum / static_cast<double>(polygon.size());
+}
+
 bool is_simple(const Polygon2& polygon, double tolerance) {
   const size_t n = polygon.size();
   if (n < 3) return false;
@@ -176,6 +182,19 @@ double distance_to_boundary(const Polygon2& polygon, const Vec2& p) {
 
 bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance) {
   return contains(polygon, p) || distance_to_boundary(polygon, p) <= tolerance;
+}
+
+Pose rotation_about(const Vec3& point, const Vec3& axis, double angle) {
+  Pose pose = Pose::Identity();
+  pose.linear() = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+  pose.translation() = point - pose.linear() * point;
+  return pose;
+}
+
+double signed_angle_about(const Pose& pose, const Vec3& axis) {
+  const Vec3 v = Vec3(-axis.y(), axis.x(), 0.0).normalized();
+  const Vec3 w = pose.linear() * v;
+  return std::atan2(axis.dot(v.cross(w)), v.dot(w));
 }
 
 }  // namespace popup

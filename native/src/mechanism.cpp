@@ -6,26 +6,8 @@
 #include <sstream>
 
 #include "popup/error.h"
-#include "popup/motion.h"
 
 namespace popup {
-
-const char* to_string(PatchRole role) {
-  switch (role) {
-    case PatchRole::Ground: return "ground";
-    case PatchRole::Tab: return "tab";
-    case PatchRole::Mechanism: return "mechanism";
-    case PatchRole::Extended: return "extended";
-    case PatchRole::Slide: return "slide";
-  }
-  return "?";
-}
-
-PatchRole patch_role_from_string(const std::string& name) {
-  for (PatchRole r : {PatchRole::Ground, PatchRole::Tab, PatchRole::Mechanism, PatchRole::Extended, PatchRole::Slide})
-    if (name == to_string(r)) return r;
-  throw Error("unknown patch role '" + name + "' (expected ground, tab, mechanism, extended or slide)");
-}
 
 namespace {
 
@@ -36,12 +18,6 @@ constexpr int kPatchHinges[4][2] = {{0, 3}, {0, 1}, {1, 2}, {2, 3}};
 Vec2 rotated(const Vec2& v, double angle) {
   const double c = std::cos(angle), s = std::sin(angle);
   return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
-}
-
-Vec2 centroid(const Polygon2& polygon) {
-  Vec2 sum = Vec2::Zero();
-  for (const Vec2& v : polygon) sum += v;
-  return sum / static_cast<double>(polygon.size());
 }
 
 std::string fmt(double value) {
@@ -517,6 +493,51 @@ class Builder {
 
 Mechanism build_mechanism(const LinkageTree& tree, const BuildOptions& options) {
   return Builder(tree, options).build();
+}
+
+std::vector<Pose> body_poses(const Mechanism& mechanism, double t) {
+  std::vector<Pose> poses(static_cast<size_t>(mechanism.body_count), Pose::Identity());
+  for (size_t i = 0; i < mechanism.four_bars.size(); ++i) {
+    const FourBar& bar = mechanism.four_bars[i];
+    const Pose& base = poses[bar.bodies[0]];
+    Pose input;
+    if (static_cast<int>(i) == mechanism.root_bar) {
+      const Line2& h1 = bar.hinge_lines[0];
+      input = rotation_about(lift(h1.point), lift(h1.direction), bar.lift_sign * drive_angle(t));
+      poses[bar.bodies[1]] = base * input;
+    } else {
+      input = base.inverse() * poses[bar.bodies[1]];
+    }
+    const FourBarPoses loop = solve_four_bar(bar, input);
+    poses[bar.bodies[2]] = base * loop.coupler;
+    poses[bar.bodies[3]] = base * loop.follower;
+  }
+  for (const Slider& slider : mechanism.sliders) {
+    const Pose& hinge_pose = poses[slider.hinge_body];
+    const Pose slit_in_hinge = hinge_pose.inverse() * poses[slider.slit_body];
+    const Vec3 axis = lift(slider.hinge_line.direction);
+    const Vec3 origin = lift(slider.hinge_line.point);
+    // The slide patch's plane holds its hinge line and the slit line; take
+    // the slit point farthest from the hinge axis (for a VM the apex is on it).
+    Vec3 best = Vec3::Zero();
+    for (double s : {0.0, 1.0}) {
+      const Vec3 q = slit_in_hinge * lift(slider.slit_line.at(s)) - origin;
+      const Vec3 across = q - q.dot(axis) * axis;
+      if (across.norm() > best.norm()) best = across;
+    }
+    const Vec3 start = lift(slider.towards_slit);
+    const double omega = std::atan2(axis.dot(start.cross(best)), start.dot(best));
+    poses[slider.body] = hinge_pose * rotation_about(origin, axis, omega);
+  }
+  return poses;
+}
+
+std::vector<Pose> patch_poses(const Mechanism& mechanism, double t) {
+  const std::vector<Pose> bodies = body_poses(mechanism, t);
+  std::vector<Pose> poses;
+  poses.reserve(mechanism.patches.size());
+  for (const Patch& patch : mechanism.patches) poses.push_back(bodies[patch.body]);
+  return poses;
 }
 
 double picture_area(const Mechanism& mechanism) {

@@ -1,4 +1,4 @@
-#include "popup/worker_pool.h"
+#include "worker_pool.h"
 
 #include <gtest/gtest.h>
 

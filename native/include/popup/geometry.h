@@ -36,6 +36,9 @@ inline Vec3 lift(const Vec2& p, double z = 0.0) { return {p.x(), p.y(), z}; }
 
 // Signed area: positive for counter-clockwise polygons.
 double signed_area(const Polygon2& polygon);
+// The mean of the vertices: a point inside a convex polygon, enough to tell
+// which side of a line a patch lies on.
+Vec2 centroid(const Polygon2& polygon);
 // True when no two non-adjacent edges touch and no edge has zero length.
 bool is_simple(const Polygon2& polygon, double tolerance);
 // Even-odd point containment; points on the boundary may go either way.
@@ -55,5 +58,10 @@ double distance_to_boundary(const Polygon2& polygon, const Vec2& p);
 bool inside_or_on(const Polygon2& polygon, const Vec2& p, double tolerance);
 // Length of the overlap of two intervals [a0, a1] and [b0, b1] (given in any order).
 double interval_overlap(double a0, double a1, double b0, double b1);
+
+// Rigid motion about the line through `point` along the unit `axis`.
+Pose rotation_about(const Vec3& point, const Vec3& axis, double angle);
+// Signed angle of the rotation part of `pose` about `axis` (unit, in the page plane).
+double signed_angle_about(const Pose& pose, const Vec3& axis);
 
 }  // namespace popup

@@ -1,5 +1,6 @@
 // A pop-up built from its linkage tree: patches, hinges and slits in the flat
-// layout, the rigid bodies they form, and the kinematic steps that pose them.
+// layout, the rigid bodies they form, and the kinematic steps that pose them
+// (body_poses; sampled motions are motion.h).
 // Building checks the validity of the parameters (degenerate patches, the VM
 // angle equalities, the slide constraints, patches on one side of their
 // hinge lines, gluing, working hinges at least CraftLimits::min_hinge_mm
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "popup/craft_limits.h"
+#include "popup/four_bar.h"
 #include "popup/geometry.h"
 #include "popup/linkage_tree.h"
 #include "popup/patch.h"
@@ -28,21 +30,6 @@ struct BuildOptions {
   // Off: only the flat layout (geometry rules), no motion-wide constraints;
   // for looking at a part of a tree while encoding it.
   bool check_motion = true;
-};
-
-// One four-bar loop T1..T4 with hinges h1..h4, as laid out flat. For a PM
-// the hinge lines are parallel; for a VM they are rays from the apex.
-struct FourBar {
-  NodeType type = NodeType::PM;
-  int node = -1;           // -1: the pull-tab
-  Line2 hinge_lines[4];    // h1..h4; for a VM the point is the apex
-  int bodies[4] = {0, 0, 0, 0};  // body of T1..T4
-  // VM: sector angles (radians, positive) and the follower branch.
-  double alpha = 0.0;      // angle(h1, h4) = angle(h2, h3)
-  double beta = 0.0;       // angle(h1, h2) = angle(h3, h4)
-  int branch = 1;
-  // Root only: the sign of the rotation of T2 about h1 that lifts it to +z.
-  double lift_sign = 1.0;
 };
 
 // A slide patch hinged on one body and passing through a slit in another.
@@ -70,7 +57,6 @@ struct Mechanism {
   std::vector<FourBar> four_bars;
   std::vector<Slider> sliders;
   int root_bar = 0;
-
 };
 
 // Builds and validates. The pull-tab is added when tree.pull_tab.enabled.
@@ -79,15 +65,11 @@ Mechanism build_mechanism(const LinkageTree& tree, const BuildOptions& options =
 // Total area (mm^2) of the patches that show the picture (is_picture).
 double picture_area(const Mechanism& mechanism);
 
-// The input angle of the root, a smooth monotone function of t in [0, 1]
-// from 0 to pi.
-double drive_angle(double t);
-
-// Canonical spherical four-bar: the follower angle phi for input theta of a
-// VM with sector angles alpha = angle(h1,h4) and beta = angle(h1,h2), both
-// positive, following the branch from phi(0) = 0 to phi(pi) = pi.
-double vm_follower_angle(double alpha, double beta, double theta, int branch);
-// The branch (+1 or -1) that leaves the flat state with phi > 0.
-int vm_branch(double alpha, double beta);
+// Forward kinematics of the whole tree in one pass from the root, closed
+// form at every step (four_bar.h; no iterative solving): the pose of every
+// body at state t in [0, 1]; body 0 (the ground) is the identity.
+std::vector<Pose> body_poses(const Mechanism& mechanism, double t);
+// Pose of every patch at t (the pose of its body).
+std::vector<Pose> patch_poses(const Mechanism& mechanism, double t);
 
 }  // namespace popup

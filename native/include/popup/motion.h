@@ -1,5 +1,5 @@
-// Forward kinematics of the whole tree in one pass from the root, closed
-// form at every step (no iterative solving), and sampled motions.
+// Sampled motions: the states t at which a pop-up is looked at (adaptive,
+// so no vertex jumps far between neighbours) and its patches' poses there.
 #pragma once
 
 #include <vector>
@@ -7,11 +7,6 @@
 #include "popup/mechanism.h"
 
 namespace popup {
-
-// Pose of every body at state t in [0, 1]; body 0 (the ground) is the identity.
-std::vector<Pose> body_poses(const Mechanism& mechanism, double t);
-// Pose of every patch at t (the pose of its body).
-std::vector<Pose> patch_poses(const Mechanism& mechanism, double t);
 
 struct MotionOptions {
   int min_samples = 64;
@@ -35,22 +30,5 @@ Motion sample_motion(const Mechanism& mechanism, const MotionOptions& options = 
 std::vector<double> adaptive_samples(const Mechanism& mechanism, const MotionOptions& options,
                                      double* largest_step_mm = nullptr,
                                      std::vector<std::vector<Pose>>* poses = nullptr);
-
-}  // namespace popup
-
-namespace popup {
-
-// Rigid motion about the line through `point` along the unit `axis`.
-Pose rotation_about(const Vec3& point, const Vec3& axis, double angle);
-// Signed angle of the rotation part of `pose` about `axis` (unit, in the page plane).
-double signed_angle_about(const Pose& pose, const Vec3& axis);
-
-struct FourBarPoses {
-  Pose coupler;   // T3 relative to T1
-  Pose follower;  // T4 relative to T1
-};
-// Closes the loop: given T2 relative to T1 (a rotation about h1), the poses of
-// T3 and T4 relative to T1.
-FourBarPoses solve_four_bar(const FourBar& bar, const Pose& input_relative);
 
 }  // namespace popup
