@@ -10,12 +10,11 @@ Pull value, plus an even grid of t for scrubbing in between. So keyframing
 or scrubbing Pull poses the mechanism, and at every frame the pose is
 exact; Re-bake after Pull's F-curve changes refreshes the samples."""
 import json
-import re
 
 import bpy
 import numpy as np
 
-from . import scene as popup_scene
+from . import core, scene as popup_scene
 
 PULL = "popup_pull"
 PULL_PATH = '["%s"]' % PULL
@@ -94,21 +93,10 @@ def pull_by_frame(root, scene):
     return [(f, min(1.0, max(0.0, fc.evaluate(f)))) for f in range(scene.frame_start, scene.frame_end + 1)]
 
 
-def range_warnings(by_frame):
-    """What a Pull curve that stops short of either flat state leaves out."""
-    warnings = []
-    (first, t0), (last, t1) = by_frame[0], by_frame[-1]
-    if t0 > 1e-3:
-        warnings.append("Pull is already %.2f on the first frame (%d): the flat source never shows" % (t0, first))
-    if t1 < 1.0 - 1e-3:
-        warnings.append("Pull reaches only %.2f on the last frame (%d): the motion stops before the flat target"
-                        % (t1, last))
-    return warnings
-
-
-def hinge_angles(root, design, ts, native):
-    """{patch id: angle per t} for the patches hinged to their tree parent."""
-    poses = np.asarray(native.poses_at(json.dumps(design), list(ts))).reshape(len(ts), -1, 4, 4)
+def hinge_angles(root, design, ts, solved):
+    """{patch id: angle per t} for the patches hinged to their tree parent
+    (`solved`: the native Design)."""
+    poses = solved.poses_at(list(ts))
     index = {p["id"]: k for k, p in enumerate(design["patches"])}
     angles = {}
     for pid, obj in popup_scene.patch_objects(root).items():
@@ -123,14 +111,13 @@ def hinge_angles(root, design, ts, native):
     return angles
 
 
-def layer_offsets(design, native):
+def layer_offsets(design, solved):
     """{patch id: (offset at t = 0, offset at t = 1)} along the patch's local
     normal (metres): in each flat state a patch lies above the ones under it
     there (the stacking changes between the states, and flipped patches
     face down at the end)."""
-    start = popup_scene.layer_ranks(design, native, NEAR_FLAT)
-    end = popup_scene.layer_ranks(design, native, 1.0 - NEAR_FLAT)
-    final = np.asarray(native.poses_at(json.dumps(design), [1.0])[0]).reshape(-1, 4, 4)
+    near_start, near_end, final = solved.poses_at([NEAR_FLAT, 1.0 - NEAR_FLAT, 1.0])
+    start, end = core.layer_ranks(design, near_start), core.layer_ranks(design, near_end)
     step = LAYER_STEP_MM * popup_scene.MM
     return {p["id"]: (start[p["id"]] * step, end[p["id"]] * step * np.sign(final[k][2, 2]))
             for k, p in enumerate(design["patches"])}
@@ -162,20 +149,21 @@ def bake(root, scene, native):
     """Bakes every patch from Pull's F-curve, its keys first fitted to a
     changed frame range; returns ([(frame, t)], notes for the user)."""
     design = popup_scene.design_of(root)
+    solved = native.Design(root.popup.design)  # read once for every pose below
     fitted = fit_pull_to_frame_range(root, scene)
     by_frame = pull_by_frame(root, scene)
     ts = np.unique(np.concatenate([[t for _, t in by_frame], np.linspace(0.0, 1.0, GRID)]))
     # Neighbours closer than a float32 key can tell apart would make one step.
     keep = np.concatenate([[True], np.diff(ts.astype(np.float32)) > 0])
     ts = ts[keep]
-    angles = hinge_angles(root, design, ts, native)
-    offsets = layer_offsets(design, native)
+    angles = hinge_angles(root, design, ts, solved)
+    offsets = layer_offsets(design, solved)
     for pid, obj in popup_scene.patch_objects(root).items():
         if pid in angles:
             _drive(obj, root, "rotation_euler", 0, ts, angles[pid])
         _drive(obj, root, 'modifiers["Layer offset"].strength', -1, [0.0, 1.0], offsets[pid])
     scene.frame_set(scene.frame_current)
-    return by_frame, ([fitted] if fitted else []) + range_warnings(by_frame)
+    return by_frame, ([fitted] if fitted else []) + core.range_warnings(by_frame)
 
 
 def upgrade_old_pull():
@@ -243,50 +231,24 @@ def edited_outlines(root):
                              "(move it back, or scale the vertices to 0 along the patch's Z in Edit Mode)"
                              % (obj.name, mesh.polygons[0].vertices[int(off_plane.argmax())], off_plane.max()))
         flat = (frame @ np.c_[local, np.ones(len(local))].T).T[:, :2]
-        before = popup_scene.counter_clockwise(stored[pid])
-        if len(before) != len(flat) or np.abs(popup_scene.counter_clockwise(flat) - before).max() > 1e-4:
-            outlines[pid] = {"patch": pid, "polygon": popup_scene.counter_clockwise(flat).tolist()}
+        before = core.counter_clockwise(stored[pid])
+        if len(before) != len(flat) or np.abs(core.counter_clockwise(flat) - before).max() > 1e-4:
+            outlines[pid] = {"patch": pid, "polygon": core.counter_clockwise(flat).tolist()}
     return [outlines[k] for k in sorted(outlines)]
 
 
-def named_by_object(message, root):
-    """A solver message with its patches ("patch 3 (T2 of node 0)") named by
-    the objects the user sees."""
-    names = {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
-    return re.sub(r"\bpatch (\d+)(?: \([^)]*\))?",
-                  lambda m: "'%s'" % names[int(m.group(1))] if int(m.group(1)) in names else m.group(0), message)
-
-
-def frames_of(by_frame, first_t, last_t):
-    """The frames whose Pull lies in [first_t, last_t], as text."""
-    frames = [f for f, t in by_frame if first_t - 1e-9 <= t <= last_t + 1e-9]
-    if not frames:
-        before = [f for f, t in by_frame if t < first_t]
-        return "between frames %d and %d" % (before[-1], before[-1] + 1) if before and before[-1] < by_frame[-1][0] \
-            else "beyond this Pull's range"
-    return "at frame %d" % frames[0] if len(frames) == 1 else "from frame %d to %d" % (frames[0], frames[-1])
-
-
-def collision_messages(root, report, by_frame):
-    """The check report's collisions, by object name, frames and Pull."""
-    names = {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
-    messages = []
-    for c in report["collisions"]:
-        i, j = c["patches"]
-        other = "the page" if j is None else "'%s'" % names.get(j, j)
-        pull = "Pull %.3f" % c["first_t"] if c["last_t"] - c["first_t"] < 5e-4 else \
-            "Pull %.3f to %.3f" % (c["first_t"], c["last_t"])
-        messages.append("'%s' collides with %s %s (%s)"
-                        % (names.get(i, i), other, frames_of(by_frame, c["first_t"], c["last_t"]), pull))
-    return messages
+def object_names(root):
+    """{patch id: the name of its object}, as messages name patches."""
+    return {pid: obj.name for pid, obj in popup_scene.patch_objects(root).items()}
 
 
 def check(root, scene, native):
     """What is wrong with the pop-up's mechanism, as messages (none: all good)."""
     report = json.loads(native.check(root.popup.design))
     problems = moved_off_their_hinges(root)
-    problems += collision_messages(root, report, pull_by_frame(root, scene))
-    problems += [named_by_object(f, root) for f in report["invariants"]["failures"]]
+    names = object_names(root)
+    problems += core.collision_messages(names, report, pull_by_frame(root, scene))
+    problems += [core.named_by_object(f, names) for f in report["invariants"]["failures"]]
     if report["degrees_of_freedom"] != 1:
         problems.append("%d degrees of freedom (one expected)" % report["degrees_of_freedom"])
     return problems
@@ -307,17 +269,17 @@ def resimulate(root, scene, native):
     try:
         native.validate_design(json.dumps(design))  # a broken hinge or a bad outline stops here
     except native.PopupError as error:
-        raise ValueError(named_by_object(str(error), root)) from None
+        raise ValueError(core.named_by_object(str(error), object_names(root))) from None
     updated = json.loads(native.simulate(json.dumps(design)))
     report = json.loads(native.check(json.dumps(updated)))
     root.popup.design = json.dumps(updated)
     _refresh_uvs(root, updated)
     by_frame, notes = bake(root, scene, native)
-    return collision_messages(root, report, by_frame), notes, by_frame
+    return core.collision_messages(object_names(root), report, by_frame), notes, by_frame
 
 
 def _refresh_uvs(root, design):
-    textures = popup_scene.texture_entries(design)
+    textures = core.texture_entries(design)
     for pid, obj in popup_scene.patch_objects(root).items():
         frame = popup_scene.flat_frame(obj)
         mesh = obj.data

@@ -27,7 +27,7 @@ def motion_bounds(root, native):
     """Corners (metres, world) of the box the patches sweep and the page."""
     design = popup_scene.design_of(root)
     ts = list(np.linspace(0.0, 1.0, 9))
-    poses = np.asarray(native.poses_at(json.dumps(design), ts)).reshape(len(ts), -1, 4, 4)
+    poses = native.Design(root.popup.design).poses_at(ts)
     points = []
     for k, patch in enumerate(design["patches"]):
         flat = np.array([[x, y, 0.0, 1.0] for x, y in patch["polygon"]])

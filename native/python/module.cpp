@@ -1,12 +1,12 @@
 // The Python binding: a thin layer over the solver for the Blender add-on
 // and the tests. Designs cross it as JSON text (the design file contract);
 // popup::Error becomes popup_native.PopupError, once, here.
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include "popup/blueprint_writer.h"
-#include "popup/collision.h"
-#include "popup/degrees_of_freedom.h"
+#include "popup/design_check.h"
 #include "popup/design_file.h"
 #include "popup/design_from_pictures.h"
 #include "popup/design_painting.h"
@@ -42,34 +42,35 @@ std::string simulate(const std::string& design_json, int samples, double max_ste
 
 std::string check(const std::string& design_json, py::object ground_collision, double max_step_mm) {
   const popup::Design design = parse(design_json);
-  popup::CollisionOptions collision;
-  collision.ground_collision =
-      ground_collision.is_none() ? design.ground_collision() : ground_collision.cast<bool>();
+  popup::DesignCheckOptions options;
+  if (!ground_collision.is_none()) options.ground_collision = ground_collision.cast<bool>();
   if (!(max_step_mm > 0)) throw popup::Error("max_step_mm must be positive");
-  collision.max_step_mm = max_step_mm;
+  options.collision.max_step_mm = max_step_mm;
   json out;
   {
     py::gil_scoped_release release;
-    const popup::Mechanism& m = design.mechanism;
-    const popup::DegreesOfFreedom dof = popup::degrees_of_freedom(m);
-    const popup::InvariantReport inv = popup::check_invariants(m, popup::sample_motion(m));
-    const popup::CollisionReport report = popup::find_collisions(m, collision);
+    const popup::DesignCheck check = popup::check_design(design, options);
+    const popup::InvariantReport& inv = check.invariants;
     json collisions = json::array();
-    for (const popup::Collision& c : report.collisions)
+    for (const popup::Collision& c : check.collisions.collisions)
       collisions.push_back({{"patches", {c.patches[0], c.patches[1] < 0 ? json(nullptr) : json(c.patches[1])}},
                             {"first_t", c.first_t},
                             {"last_t", c.last_t}});
-    out = {{"degrees_of_freedom", dof.value()},
+    out = {{"degrees_of_freedom", check.degrees_of_freedom.value()},
            {"invariants",
             {{"max_rigidity_error", inv.max_rigidity_error},
              {"max_hinge_gap_mm", inv.max_hinge_gap_mm},
              {"max_flatness_mm", inv.max_flatness_mm},
              {"max_hinge_turn_error", inv.max_hinge_turn_error},
+             {"max_vm_angle_error", inv.max_vm_angle_error},
+             {"max_slide_line_error", inv.max_slide_line_error},
              {"failures", inv.failures}}},
-           {"collision_free", report.collision_free},
+           {"ground_collision", check.ground_collision},
+           {"collision_free", check.collisions.collision_free},
            {"collisions", collisions},
-           {"collision_samples", report.samples},
-           {"ok", dof.value() == 1 && inv.ok() && report.collision_free}};
+           {"collision_samples", check.collisions.samples},
+           {"failures", check.failures},
+           {"ok", check.ok()}};
   }
   return out.dump();
 }
@@ -128,24 +129,22 @@ std::string solve(const std::string& source_path, const std::string& target_path
   return popup::to_json(design).dump();
 }
 
-// Poses of every patch at each t (closed-form kinematics), 16 numbers row-major.
-std::vector<std::vector<std::vector<double>>> poses_at(const std::string& design_json, const std::vector<double>& ts) {
-  const popup::Design design = parse(design_json);
+// Poses of every patch at each t (closed-form kinematics), as an array
+// [t][patch][4][4] (mm).
+py::array_t<double> poses_at(const popup::Design& design, const std::vector<double>& ts) {
   for (double t : ts)
     if (!(t >= 0.0 && t <= 1.0)) throw popup::Error("poses_at: every t must lie in [0, 1], got " + std::to_string(t));
-  std::vector<std::vector<std::vector<double>>> out;
-  out.reserve(ts.size());
+  const py::ssize_t patches = static_cast<py::ssize_t>(design.mechanism.patches.size());
+  py::array_t<double> out({static_cast<py::ssize_t>(ts.size()), patches, py::ssize_t{4}, py::ssize_t{4}});
+  auto at = out.mutable_unchecked<4>();
   py::gil_scoped_release release;
-  for (double t : ts) {
-    std::vector<std::vector<double>> per_patch;
-    for (const popup::Pose& pose : popup::patch_poses(design.mechanism, t)) {
-      const Eigen::Matrix4d m = pose.matrix();
-      std::vector<double> row_major(16);
+  for (size_t s = 0; s < ts.size(); ++s) {
+    const std::vector<popup::Pose> poses = popup::patch_poses(design.mechanism, ts[s]);
+    for (py::ssize_t p = 0; p < patches; ++p) {
+      const Eigen::Matrix4d m = poses[static_cast<size_t>(p)].matrix();
       for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) row_major[4 * r + c] = m(r, c);
-      per_patch.push_back(std::move(row_major));
+        for (int c = 0; c < 4; ++c) at(static_cast<py::ssize_t>(s), p, r, c) = m(r, c);
     }
-    out.push_back(std::move(per_patch));
   }
   return out;
 }
@@ -253,8 +252,18 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("refine") = solve_default<double>("refine") != 0, py::arg("progress") = py::none(),
         py::arg("device") = popup::option_spec("device").default_choice,
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
-  m.def("poses_at", &poses_at, py::arg("design_json"), py::arg("ts"),
-        "Poses of every patch at each state t in [0, 1]: [per t][per patch] 16 numbers row-major (mm).");
+  py::class_<popup::Design>(m, "Design",
+                            "A design read and checked once (its mechanism rebuilt from the linkage tree), for "
+                            "looking at it many times: poses_at costs no parsing.")
+      .def(py::init([](const std::string& text) { return parse(text); }), py::arg("design_json"))
+      .def("poses_at", &poses_at, py::arg("ts"),
+           "Poses of every patch at each state t in [0, 1]: an array [t][patch][4][4] (mm).")
+      .def_property_readonly("patch_count", [](const popup::Design& d) { return d.mechanism.patches.size(); })
+      .def("to_json", [](const popup::Design& d) { return popup::to_json(d).dump(); }, "The design as JSON text.");
+  m.def("poses_at",
+        [](const std::string& design_json, const std::vector<double>& ts) { return poses_at(parse(design_json), ts); },
+        py::arg("design_json"), py::arg("ts"),
+        "Design(design_json).poses_at(ts), reading the design each time: an array [t][patch][4][4] (mm).");
   m.def("paint", &paint, py::arg("design_path"), py::arg("out_path"),
         py::arg("dpi") = popup::option_spec("dpi").default_value,
         py::arg("redundant_paint") = popup::option_spec("redundant_paint").default_choice,

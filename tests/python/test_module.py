@@ -275,7 +275,7 @@ def test_poses_at_matches_the_sampled_motion(native, simulated):
     ts = design["motion"]["t"][::17] + [design["motion"]["t"][-1]]
     got = np.asarray(native.poses_at(json.dumps(design), ts))
     stored = poses(design)[list(range(0, len(design["motion"]["t"]), 17)) + [-1]]
-    assert got.shape == (len(ts), len(design["patches"]), 16)
+    assert got.shape == (len(ts), len(design["patches"]), 4, 4)
     assert np.abs(got.reshape(stored.shape) - stored).max() < 1e-9
     # Between samples too: the ground never moves, and every pose stays rigid.
     between = np.asarray(native.poses_at(json.dumps(design), [0.123, 0.777])).reshape(2, -1, 4, 4)
@@ -288,6 +288,21 @@ def test_poses_at_refuses_states_outside_the_motion(native, simulated):
     for t in (-0.1, 1.5, float("nan")):
         with pytest.raises(native.PopupError, match="t must lie in"):
             native.poses_at(json.dumps(simulated["pm_root"]), [0.5, t])
+        with pytest.raises(native.PopupError, match="t must lie in"):
+            native.Design(json.dumps(simulated["pm_root"])).poses_at([t])
+
+
+def test_a_design_read_once_poses_as_the_text_does(native, simulated):
+    text = json.dumps(simulated["sm_on_vm"])
+    design = native.Design(text)
+    assert design.patch_count == len(simulated["sm_on_vm"]["patches"])
+    ts = [0.0, 0.31, 0.5, 1.0]
+    assert np.array_equal(design.poses_at(ts), native.poses_at(text, ts))
+    assert json.loads(design.to_json())["linkage_tree"] == simulated["sm_on_vm"]["linkage_tree"]
+    # Read and checked when made: a broken design never becomes one.
+    broken = simulated["sm_on_vm"] | {"page": {"width": 10, "height": 210}}
+    with pytest.raises(native.PopupError, match="page"):
+        native.Design(json.dumps(broken))
 
 
 def test_paint_binding_writes_textures(native, tmp_path):
