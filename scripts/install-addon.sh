@@ -22,5 +22,5 @@ mkdir -p "$addons/popup_book"
   mkdir -p "$addons/popup_book/$(dirname "$f")"; cp "$f" "$addons/popup_book/$f"; done)
 "$blender" -b --python-exit-code 1 --python-expr \
   "import addon_utils, bpy; addon_utils.enable('popup_book', default_set=True, handle_error=None); \
-import popup_book.native as n; assert n.module is not None, n.problem; bpy.ops.wm.save_userpref()" >/dev/null
+import popup_book.solver as n; assert n.module is not None, n.problem; bpy.ops.wm.save_userpref()" >/dev/null
 echo "install-addon: installed in $addons/popup_book and enabled (3D View > Sidebar > Pop-up)"

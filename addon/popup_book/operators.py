@@ -8,11 +8,11 @@ import traceback
 import bpy
 from bpy.props import IntProperty
 
-from . import bake, native, pipeline, preferences, render, scene as popup_scene, viewport
+from . import bake, core, pipeline, preferences, render, scene as popup_scene, solver, viewport
 
 
 def _message(error):
-    if isinstance(error, native.error_types()):
+    if isinstance(error, solver.error_types()):
         return str(error)
     traceback.print_exception(type(error), error, error.__traceback__)
     return "unexpected %s: %s (details in the system console)" % (type(error).__name__, error)
@@ -78,7 +78,7 @@ def require_root(context):
 class _OnPopup:
     @classmethod
     def poll(cls, context):
-        return native.module is not None and active_root(context) is not None
+        return solver.module is not None and active_root(context) is not None
 
 
 class SolveJob(threading.Thread):
@@ -92,12 +92,48 @@ class SolveJob(threading.Thread):
 
     def run(self):
         try:
-            self.result = pipeline.solve(native.module, self.arguments, self.progress)
+            self.result = pipeline.solve(solver.module, self.arguments, self.progress)
         except Exception as error:
             self.error = error
 
 
-_running = None  # the SolveJob of the Generate in progress, if any
+class _InBackground:
+    """A modal operator whose work runs beside Blender's main loop (a thread
+    or a process), one at a time: invoke starts it and polls it on a timer,
+    execute (headless, scripts) waits for it. A subclass gives _start_job
+    (returns the job), _cancel_job, modal and _finish; the job in progress is
+    the class's `job`, and popup_progress's `running_flag` is on meanwhile."""
+    job = None
+    running_flag = ""
+    poll_seconds = 0.25
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        return self._start(context)
+
+    @reported
+    def _start(self, context):
+        type(self).job = self._start_job(context)
+        wm = context.window_manager
+        setattr(wm.popup_progress, self.running_flag, True)
+        self._timer = wm.event_timer_add(self.poll_seconds, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def cancel(self, context):
+        if type(self).job is not None:
+            self._cancel_job(type(self).job)
+        self._stop(context)
+
+    def _stop(self, context):
+        type(self).job = None
+        context.window_manager.event_timer_remove(self._timer)
+        setattr(context.window_manager.popup_progress, self.running_flag, False)
+
+    @reported
+    def _finish_reported(self, context, *args):
+        return self._finish(context, *args)
 
 
 def generate_request(settings):
@@ -107,46 +143,41 @@ def generate_request(settings):
             "redundant_paint": settings.redundant_paint, "thickness": settings.thickness}
 
 
-class POPUP_OT_generate(bpy.types.Operator):
+class POPUP_OT_generate(_InBackground, bpy.types.Operator):
     """Design a pop-up from the two pictures (Esc cancels, keeping the best so far)"""
     bl_idname = "popup.generate"
     bl_label = "Generate"
     bl_options = {"REGISTER", "UNDO"}
+    running_flag = "running"
 
     @classmethod
     def poll(cls, context):
-        return native.module is not None and _running is None
+        return solver.module is not None and cls.job is None
 
     @reported
     def execute(self, context):
         """The synchronous path (headless, or called from a script): prints progress."""
-        nat = native.require()
+        nat = solver.require()
         request = generate_request(context.scene.popup)
         progress = pipeline.Progress(echo=True)
         design_text = pipeline.solve(nat, request["solve"], progress)
         return self._finish(context, request, design_text, progress)
 
-    def invoke(self, context, event):
-        if bpy.app.background:
-            return self.execute(context)
-        return self._start(context)
-
-    @reported
-    def _start(self, context):
-        global _running
-        native.require()
+    def _start_job(self, context):
+        solver.require()
         self._request = generate_request(context.scene.popup)
-        _running = SolveJob(self._request["solve"])
-        _running.start()
-        wm = context.window_manager
-        wm.popup_progress.running = True
-        wm.popup_progress.fraction, wm.popup_progress.best_energy, wm.popup_progress.elapsed = 0.0, -1.0, 0.0
-        self._timer = wm.event_timer_add(0.25, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        job = SolveJob(self._request["solve"])
+        job.start()
+        shown = context.window_manager.popup_progress
+        shown.fraction, shown.best_energy, shown.elapsed = 0.0, -1.0, 0.0
+        return job
+
+    def _cancel_job(self, job):
+        job.progress.cancelled = True
+        job.join()
 
     def modal(self, context, event):
-        job = _running
+        job = self.job
         if event.type == "ESC" and event.value == "PRESS":
             job.progress.cancelled = True  # the solver returns its best so far
             return {"RUNNING_MODAL"}
@@ -166,34 +197,18 @@ class POPUP_OT_generate(bpy.types.Operator):
             return {"CANCELLED"}
         return self._finish_reported(context, self._request, job.result, job.progress)
 
-    def cancel(self, context):
-        if _running is not None:
-            _running.progress.cancelled = True
-            _running.join()
-        self._stop(context)
-
-    def _stop(self, context):
-        global _running
-        _running = None
-        context.window_manager.event_timer_remove(self._timer)
-        context.window_manager.popup_progress.running = False
-
-    @reported
-    def _finish_reported(self, context, request, design_text, progress):
-        return self._finish(context, request, design_text, progress)
-
     def _finish(self, context, request, design_text, progress):
         arguments = request["solve"]
         name = os.path.splitext(os.path.basename(arguments["source"]))[0] + " to " + \
             os.path.splitext(os.path.basename(arguments["target"]))[0]
         folder = pipeline.work_folder(name)
-        design = pipeline.paint(native.module, design_text, folder, request["dpi"], request["redundant_paint"])
-        root = pipeline.build(context.scene, native.module, design, folder, request["thickness"],
+        design = pipeline.paint(solver.module, design_text, folder, request["dpi"], request["redundant_paint"])
+        root = pipeline.build(context.scene, solver.module, design, folder, request["thickness"],
                               name="Pop-up " + name)
         root.popup.made_with = json.dumps({k: v for k, v in arguments.items() if k not in ("source", "target")})
         cube = viewport.hide_startup_cube(context.scene)
         _select(context, root)
-        viewport.frame_box(viewport.view_3d_spaces(_open_screens(context)), *render.motion_bounds(root, native.module))
+        viewport.frame_box(viewport.view_3d_spaces(_open_screens(context)), *render.motion_bounds(root, solver.module))
         energy = design.get("energy", {})
         cancelled = " (cancelled: the best so far)" if design.get("solve", {}).get("cancelled") else ""
         announce(self, context, "INFO", "generated %s: %d patches, energy %.4f, %s, %.1f s%s%s" % (
@@ -230,10 +245,10 @@ class POPUP_OT_cancel_generate(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _running is not None
+        return POPUP_OT_generate.job is not None
 
     def execute(self, context):
-        _running.progress.cancelled = True
+        POPUP_OT_generate.job.progress.cancelled = True
         return {"FINISHED"}
 
 
@@ -253,15 +268,15 @@ class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
             raise ValueError("this pop-up has %d ranked designs; there is no number %d"
                              % (len(alternatives), self.number))
         current = popup_scene.design_of(root)
-        design = pipeline.alternative_design(current, alternatives[self.number - 1], native.module)
+        design = pipeline.alternative_design(current, alternatives[self.number - 1], solver.module)
         folder = pipeline.work_folder(root.name)
         painted = all(os.path.isfile(pipeline.picture_path(current.get("patterns", {}).get(k, {}).get("path", "")))
                       for k in ("source", "target"))
         if painted:
-            design = pipeline.paint(native.module, json.dumps(design), folder, context.scene.popup.dpi,
+            design = pipeline.paint(solver.module, json.dumps(design), folder, context.scene.popup.dpi,
                                     context.scene.popup.redundant_paint)
         root_name, thickness, made_with = root.name, context.scene.popup.thickness, root.popup.made_with
-        new_root = pipeline.build(context.scene, native.module, design, folder, thickness, name=root_name,
+        new_root = pipeline.build(context.scene, solver.module, design, folder, thickness, name=root_name,
                                   replace=root)
         new_root.popup.alternatives = json.dumps(alternatives)  # the solve's ranking, not the rebuilt one's
         new_root.popup.alternative = self.number - 1
@@ -284,9 +299,9 @@ class POPUP_OT_bake(_OnPopup, bpy.types.Operator):
     @reported
     def execute(self, context):
         root = require_root(context)
-        by_frame, notes = bake.bake(root, context.scene, native.module)
+        by_frame, notes = bake.bake(root, context.scene, solver.module)
         text = "baked %s over frames %d to %d" % (root.name, by_frame[0][0], by_frame[-1][0])
-        announce(self, context, "WARNING" if bake.range_warnings(by_frame) else "INFO",
+        announce(self, context, "WARNING" if core.range_warnings(by_frame) else "INFO",
                  "; ".join([text] + notes))
         return {"FINISHED"}
 
@@ -300,7 +315,7 @@ class POPUP_OT_resimulate(_OnPopup, bpy.types.Operator):
     @reported
     def execute(self, context):
         root = require_root(context)
-        collisions, notes, _ = bake.resimulate(root, context.scene, native.module)
+        collisions, notes, _ = bake.resimulate(root, context.scene, solver.module)
         if collisions:
             announce(self, context, "WARNING", "re-baked %s, but the edit collides: %s"
                      % (root.name, "; ".join(collisions + notes)))
@@ -318,7 +333,7 @@ class POPUP_OT_check(_OnPopup, bpy.types.Operator):
     @reported
     def execute(self, context):
         root = require_root(context)
-        problems = bake.check(root, context.scene, native.module)
+        problems = bake.check(root, context.scene, solver.module)
         if problems:
             announce(self, context, "WARNING", "check of %s: %s" % (root.name, "; ".join(problems)))
         else:
@@ -327,17 +342,16 @@ class POPUP_OT_check(_OnPopup, bpy.types.Operator):
         return {"FINISHED"}
 
 
-_rendering = None  # the render.PreviewJob in progress, if any
-
-
-class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
+class POPUP_OT_render_preview(_InBackground, _OnPopup, bpy.types.Operator):
     """Render the transformation to an MP4 in a background Blender, on a copy of this file (Esc cancels)"""
     bl_idname = "popup.render_preview"
     bl_label = "Render Preview"
+    running_flag = "rendering"
+    poll_seconds = 0.5
 
     @classmethod
     def poll(cls, context):
-        return _rendering is None and super().poll(context)
+        return cls.job is None and super().poll(context)
 
     def _start_job(self, context):
         settings, scene = context.scene.popup, context.scene
@@ -345,11 +359,17 @@ class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
         render.check_output(path)
         root = require_root(context)
         frame_count = scene.frame_end - scene.frame_start + 1
-        job_settings = render.job_settings(root, native.module, path, settings.quality, settings.engine,
+        job_settings = render.job_settings(root, solver.module, path, settings.quality, settings.engine,
                                            (settings.resolution_x, settings.resolution_y), settings.samples,
                                            frame_count)
         frames = len(range(scene.frame_start, scene.frame_end + 1, job_settings["frame_step"]))
-        return render.PreviewJob(job_settings, frames)
+        job = render.PreviewJob(job_settings, frames)
+        shown = context.window_manager.popup_progress
+        shown.render_fraction, shown.render_status = 0.0, "starting a background Blender"
+        return job
+
+    def _cancel_job(self, job):
+        job.cancel()
 
     @reported
     def execute(self, context):
@@ -358,24 +378,8 @@ class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
         job.wait()
         return self._finish(context, job)
 
-    def invoke(self, context, event):
-        if bpy.app.background:
-            return self.execute(context)
-        return self._start(context)
-
-    @reported
-    def _start(self, context):
-        global _rendering
-        _rendering = self._start_job(context)
-        wm = context.window_manager
-        wm.popup_progress.rendering, wm.popup_progress.render_fraction = True, 0.0
-        wm.popup_progress.render_status = "starting a background Blender"
-        self._timer = wm.event_timer_add(0.5, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
-
     def modal(self, context, event):
-        job = _rendering
+        job = self.job
         if (event.type == "ESC" and event.value == "PRESS") or job.cancel_asked:
             job.cancel()
             self._stop(context)
@@ -393,21 +397,6 @@ class POPUP_OT_render_preview(_OnPopup, bpy.types.Operator):
         self._stop(context)
         return self._finish_reported(context, job)
 
-    def cancel(self, context):
-        if _rendering is not None:
-            _rendering.cancel()
-        self._stop(context)
-
-    def _stop(self, context):
-        global _rendering
-        _rendering = None
-        context.window_manager.event_timer_remove(self._timer)
-        context.window_manager.popup_progress.rendering = False
-
-    @reported
-    def _finish_reported(self, context, job):
-        return self._finish(context, job)
-
     def _finish(self, context, job):
         path = job.result()
         announce(self, context, "INFO", "wrote the preview %s (%d frames)" % (path, job.total))
@@ -421,10 +410,10 @@ class POPUP_OT_cancel_render(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _rendering is not None
+        return POPUP_OT_render_preview.job is not None
 
     def execute(self, context):
-        _rendering.cancel_asked = True
+        POPUP_OT_render_preview.job.cancel_asked = True
         return {"FINISHED"}
 
 
@@ -437,7 +426,7 @@ class POPUP_OT_export_blueprint(_OnPopup, bpy.types.Operator):
     def execute(self, context):
         pdf = output_path(context.scene.popup.blueprint_path, "blueprint")
         svg = os.path.splitext(pdf)[0] + ".svg"
-        summary = pipeline.export_blueprint(native.module, require_root(context), pdf, svg,
+        summary = pipeline.export_blueprint(solver.module, require_root(context), pdf, svg,
                                             context.scene.popup.paper)
         announce(self, context, "INFO", "wrote the blueprint %s and %s (%s pages, %s pieces)" % (
             pdf, svg, summary.get("pages"), summary.get("pieces")))

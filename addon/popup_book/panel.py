@@ -5,7 +5,7 @@ import json
 
 import bpy
 
-from . import bake, native, operators, scene as popup_scene
+from . import bake, operators, scene as popup_scene, solver
 
 
 class _Sidebar:
@@ -27,11 +27,11 @@ class POPUP_PT_generate(_Sidebar, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        if native.module is None:
+        if solver.module is None:
             box = layout.box()
             box.alert = True
             box.label(text="Solver unavailable:", icon="ERROR")
-            for line in _wrap(native.problem, 40):
+            for line in _wrap(solver.problem, 40):
                 box.label(text=line)
             box.label(text="Build it with: make build")
             box.label(text="(in the popup-book folder)")
@@ -71,7 +71,7 @@ class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        return native.module is not None
+        return solver.module is not None
 
     def draw(self, context):
         settings = context.scene.popup
@@ -180,7 +180,7 @@ class POPUP_PT_output(_Sidebar, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        return native.module is not None
+        return solver.module is not None
 
     def draw(self, context):
         layout = self.layout

@@ -165,9 +165,6 @@ def write_design_files(root, folder):
 
 def export_blueprint(native, root, pdf_path, svg_path="", paper="a4"):
     """Writes the blueprint (PDF, and SVG when given); returns the writer's summary."""
-    if not hasattr(native, "blueprint"):
-        raise RuntimeError("this native module has no blueprint writer; rebuild it from a popup-book "
-                           "tree that has one (make build)")
     if not pdf_path.lower().endswith(".pdf"):
         raise ValueError("the blueprint path must end in .pdf: '%s'" % pdf_path)
     folder = os.path.dirname(os.path.abspath(pdf_path))

@@ -5,7 +5,7 @@ import textwrap
 import bpy
 from bpy.props import EnumProperty
 
-from . import native
+from . import solver
 
 DEVICES = [("auto", "Auto", "A CUDA GPU for the Paper preset where one can be used, the CPU otherwise"),
            ("cpu", "CPU", "Every core of this computer"),
@@ -21,10 +21,10 @@ class POPUP_AP_preferences(bpy.types.AddonPreferences):
     def draw(self, context):
         layout = self.layout
         layout.prop(self, "device")
-        if native.module is None:
-            _lines(layout, "The native solver is missing: " + native.problem, "ERROR")
+        if solver.module is None:
+            _lines(layout, "The native solver is missing: " + solver.problem, "ERROR")
             return
-        why_not = native.module.gpu_unavailable_reason()
+        why_not = solver.module.gpu_unavailable_reason()
         if not why_not:
             layout.label(text="A CUDA GPU is available.", icon="CHECKMARK")
         elif self.device == "cuda":

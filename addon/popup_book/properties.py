@@ -8,7 +8,7 @@ is not here: it is an ID custom property of the root (see bake.py)."""
 import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty)
 
-from . import native
+from . import solver
 
 # The table's options the panel shows (the device is the add-on's preference).
 PANEL_OPTIONS = ("page_width", "page_height", "max_mechanisms", "max_extended", "ground_collision", "refine",
@@ -21,7 +21,7 @@ PAGE_SIZES = {"A4": ("A4", 210.0, 297.0), "A5": ("A5", 148.0, 210.0), "LETTER": 
 
 def option_table():
     """{name: option} from the native module, or {} where it is missing."""
-    return {} if native.module is None else {o["name"]: o for o in native.module.option_table()}
+    return {} if solver.module is None else {o["name"]: o for o in solver.module.option_table()}
 
 
 def label(option):

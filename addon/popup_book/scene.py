@@ -9,13 +9,13 @@ matrix_basis is a pure rotation about local X: one channel per hinge. The
 hinges that close the loops, and the slits, are shown as arrow empties."""
 import json
 import os
-from collections import deque
 
 import bpy
 import numpy as np
 from mathutils import Matrix
 
 from . import materials
+from .core import counter_clockwise, hinge_frame, patch_frame, spanning_tree, texture_entries, uv_of
 
 MM = 0.001  # metres per millimetre
 PAGE_DROP_MM = 0.05  # the page lies just under the ground patch
@@ -26,104 +26,6 @@ def to_metres(matrix_mm):
     m = Matrix([list(row) for row in matrix_mm])
     m.translation = m.translation * MM
     return m
-
-
-def hinge_frame(origin, direction):
-    """Flat-layout frame (mm): origin on the hinge, X along it, Z the page normal."""
-    x = np.array([direction[0], direction[1], 0.0])
-    x /= np.linalg.norm(x)
-    z = np.array([0.0, 0.0, 1.0])
-    frame = np.eye(4)
-    frame[:3, 0], frame[:3, 1], frame[:3, 2] = x, np.cross(z, x), z
-    frame[:2, 3] = origin
-    return frame
-
-
-def spanning_tree(design):
-    """Parents of the patches in a tree over hinges and glue, rooted at the
-    ground body: {patch id: (parent id or None, hinge dict or None)}, the
-    order to build them in (parents first) and the loop-closing hinges."""
-    patches = {p["id"]: p for p in design["patches"]}
-    edges = {pid: [] for pid in patches}
-    for p in design["patches"]:
-        if p.get("glued_to") is not None:
-            edges[p["id"]].append((p["glued_to"], None))
-            edges[p["glued_to"]].append((p["id"], None))
-    for h in design["hinges"]:
-        i, j = h["patches"]
-        edges[i].append((j, h))
-        edges[j].append((i, h))
-    parent, order, used = {}, [], set()
-    roots = [pid for pid, p in patches.items() if p["body"] == 0 and p.get("glued_to") is None]
-    for start in roots + sorted(patches):  # any unreachable patch becomes a root of its own
-        if start in parent:
-            continue
-        parent[start] = (None, None)
-        queue = deque([start])
-        while queue:
-            current = queue.popleft()
-            order.append(current)
-            for other, hinge in edges[current]:
-                if other not in parent:
-                    parent[other] = (current, hinge)
-                    if hinge is not None:
-                        used.add(hinge["id"])
-                    queue.append(other)
-    closing = [h for h in design["hinges"] if h["id"] not in used]
-    return parent, order, closing
-
-
-def patch_frame(patch, hinge):
-    if hinge is not None:
-        a, b = np.asarray(hinge["line"], dtype=float)
-        return hinge_frame(a, b - a)
-    polygon = np.asarray(patch["polygon"], dtype=float)
-    return hinge_frame(polygon[0], polygon[1] - polygon[0])
-
-
-def patch_name(patch):
-    role = patch["role"].capitalize()
-    node = "" if patch["node"] is None else "N%d." % patch["node"]
-    return "%s %sT%d #%d" % (role, node, patch["index"], patch["id"])
-
-
-def counter_clockwise(polygon):
-    p = np.asarray(polygon, dtype=float)
-    area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
-    return p if area > 0 else p[::-1]
-
-
-def layer_ranks(design, native, t):
-    """Stacking order of the patches near state t (lowest first), from their
-    centroids' heights there; glued pieces above what they are glued to."""
-    poses = np.asarray(native.poses_at(json.dumps(design), [t])[0]).reshape(-1, 4, 4)
-    depth = {}
-    by_id = {p["id"]: p for p in design["patches"]}
-
-    def glue_depth(pid):
-        if pid not in depth:
-            g = by_id[pid].get("glued_to")
-            depth[pid] = 0 if g is None else 1 + glue_depth(g)
-        return depth[pid]
-
-    keys = []
-    for k, p in enumerate(design["patches"]):
-        c = np.mean(np.asarray(p["polygon"], dtype=float), axis=0)
-        height = (poses[k] @ np.array([c[0], c[1], 0.0, 1.0]))[2]
-        keys.append((round(height, 4), glue_depth(p["id"]), p["id"]))
-    order = sorted(range(len(keys)), key=lambda k: keys[k])
-    return {design["patches"][k]["id"]: rank for rank, k in enumerate(order)}
-
-
-def texture_entries(design):
-    """{(patch id or None, 'front'|'back'): texture entry}."""
-    return {(t["patch"], t["face"]): t for t in design.get("textures", [])}
-
-
-def uv_of(points_mm, entry):
-    """Texture coordinates of flat-layout points in a texture's rectangle."""
-    (x0, y0), (w, h) = entry["origin"], entry["size"]
-    return [((x - x0) / w, 1.0 - (y0 - y) / h) for x, y in points_mm]
 
 
 def load_image(path, images):
@@ -230,7 +132,7 @@ def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, coll
         frame = patch_frame(patch, hinge)
         frames[pid] = frame
         polygon = counter_clockwise(patch["polygon"])  # the front faces +z: winding decides it
-        name_ = patch_name(patch)
+        name_ = patch["name"]
         mesh = _patch_mesh(name_, polygon, frame)
         set_uvs(mesh, polygon, textures.get((pid, "front")), textures.get((pid, "back")))
         colour = materials.ROLE_COLOURS.get(patch["role"], (0.8, 0.8, 0.8))
@@ -252,12 +154,12 @@ def build_popup(scene, design, design_dir, name="Pop-up", thickness_mm=0.0, coll
         objects[pid] = obj
 
     for hinge in closing:
-        empty = _line_empty("Hinge #%d (closes %d-%d)" % (hinge["id"], *hinge["patches"]), hinge["line"],
-                            objects[hinge["patches"][0]], collection)
+        empty = _line_empty("Hinge %d (closes a loop)" % hinge["id"], hinge["line"], objects[hinge["patches"][0]],
+                            collection)
         empty["popup_hinge_id"] = hinge["id"]
     for slit in design.get("slits", []):
-        empty = _line_empty("Slit in #%d for #%d" % (slit["patch"], slit["slide_patch"]), slit["line"],
-                            objects[slit["patch"]], collection)
+        empty = _line_empty("Slit for %s" % by_id[slit["slide_patch"]]["name"], slit["line"], objects[slit["patch"]],
+                            collection)
 
     page = _page_object(design, image, name + " page")
     collection.objects.link(page)

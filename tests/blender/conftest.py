@@ -36,9 +36,9 @@ def fresh_scene(addon):
 
 @pytest.fixture(scope="session")
 def native(addon):
-    from popup_book import native as loader
-    assert loader.module is not None, loader.problem
-    return loader.module
+    from popup_book import solver
+    assert solver.module is not None, solver.problem
+    return solver.module
 
 
 @pytest.fixture(scope="session")

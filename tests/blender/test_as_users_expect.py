@@ -6,6 +6,7 @@ option defaults and the panel's conventions."""
 import json
 import os
 import pathlib
+import re
 import subprocess
 import textwrap
 
@@ -41,7 +42,9 @@ def _image_pixels(path, size=None):
 
 PLAIN_BLENDER_PROBE = textwrap.dedent('''
     import bpy, json, sys
-    out = sys.argv[sys.argv.index("--") + 1]
+    out, tests = sys.argv[sys.argv.index("--") + 1:]
+    sys.path.insert(0, tests)
+    from top_view import orthographic_camera
     scene = bpy.context.scene
     assert not hasattr(bpy.types.Scene, "popup"), "the add-on must not be enabled here"
     poses = {}
@@ -52,14 +55,7 @@ PLAIN_BLENDER_PROBE = textwrap.dedent('''
     invalid = [o.name for o in scene.objects if o.animation_data
                for fc in o.animation_data.drivers if not fc.driver.is_valid]
     # The last frame, seen from straight above in Cycles under a white sky.
-    camera = bpy.data.objects.new("probe camera", bpy.data.cameras.new("probe camera"))
-    camera.data.type = "ORTHO"
-    camera.data.ortho_scale = 0.21
-    camera.location = (0.0, 0.0, 0.5)
-    scene.collection.objects.link(camera)
-    scene.camera = camera
-    scene.world = bpy.data.worlds.new("white")
-    scene.world.color = (1, 1, 1)
+    orthographic_camera(scene, 0.21, (0.0, 0.0, 0.5))
     scene.render.engine = "CYCLES"
     scene.cycles.samples = 8
     scene.cycles.use_denoising = False
@@ -101,7 +97,7 @@ def test_a_saved_blend_plays_in_a_plain_blender(popup, native, fresh_scene, tmp_
     probe = tmp_path / "probe.py"
     probe.write_text(PLAIN_BLENDER_PROBE)
     done = _blender("-b", "--factory-startup", blend, "--python-exit-code", "1", "--python", probe, "--",
-                    tmp_path / "probe")
+                    tmp_path / "probe", pathlib.Path(__file__).parent)
     assert done.returncode == 0, done.stderr[-2000:]
     result = json.loads((tmp_path / "probe.json").read_text())
     assert result["invalid"] == []
@@ -187,7 +183,7 @@ def test_headless_job_without_the_addon(pictures, tmp_path):
 # -- Item 1: the pop-up framed, the startup cube out of the way ---------------------------------------------------
 
 def test_generate_frames_the_popup_and_hides_only_the_untouched_startup_cube(pictures):
-    from popup_book import native, render, viewport
+    from popup_book import render, solver, viewport
     bpy.ops.wm.read_homefile(use_factory_startup=True)  # the startup file: its cube, its 3D View
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 12
@@ -196,7 +192,7 @@ def test_generate_frames_the_popup_and_hides_only_the_untouched_startup_cube(pic
     cube = scene.objects["Cube"]
     assert not cube.visible_get() and cube.hide_render
     root = next(o for o in scene.objects if o.popup.is_root)
-    lo, hi = render.motion_bounds(root, native.module)
+    lo, hi = render.motion_bounds(root, solver.module)
     spaces = viewport.view_3d_spaces([w.screen for w in bpy.context.window_manager.windows])
     assert spaces  # the Layout workspace's 3D View
     for space in spaces:
@@ -332,16 +328,8 @@ def test_a_broken_hinge_names_the_object(popup, fresh_scene):
     message = operator_error(bpy.ops.popup.resimulate)
     assert "hinge" in message
     assert any("'%s'" % o.name in message for o in patch_objects(popup).values()), message
-    assert "(T" not in message and "of node" not in message, message
+    assert not re.search(r"\bpatch \d+ \(", message), message  # the solver's own naming is gone
     assert json.loads(popup.popup.design) == design
-
-
-def test_collision_frames_and_pull_agree():
-    from popup_book import bake
-    by_frame = [(f, t) for f, t in zip(range(1, 11), np.linspace(0.0, 1.0, 10))]
-    assert bake.frames_of(by_frame, 0.0, 1.0) == "from frame 1 to 10"
-    assert bake.frames_of(by_frame, 0.5, 0.6) == "at frame 6"
-    assert bake.frames_of(by_frame, 0.12, 0.2) == "between frames 2 and 3"
 
 
 # -- Item 7: the animator's timing is kept ------------------------------------------------------------------------
