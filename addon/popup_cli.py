@@ -274,8 +274,8 @@ def relative_pictures(design_path, base):
 
 def main(argv):
     addon = the_addon()
-    native, pipeline, render = (import_module(addon.__name__ + "." + m) for m in ("native", "pipeline", "render"))
-    nat = native.require()
+    solver, pipeline, render = (import_module(addon.__name__ + "." + m) for m in ("solver", "pipeline", "render"))
+    nat = solver.require()
     table = {o["name"]: o for o in nat.option_table()}
     args = arguments(argv, table)
     bpy.context.preferences.filepaths.save_version = 0  # no popup.blend1 beside it
