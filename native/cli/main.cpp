@@ -382,8 +382,8 @@ int solve_command(int argc, char** argv) {
   const popup::EnergyTerms& e = *design.energy;
   std::printf("wrote %s: E %.4f (Ec %.4f, Ea %.4f, Ef %.4f), %s, %s; %lld evaluations in %.1f s%s\n", out.c_str(), e.E,
               e.Ec, e.Ea, e.Ef, e.collision_free ? "collision-free" : "COLLIDING",
-              design.solve["configuration"].get<std::string>().c_str(), design.solve["evaluations"].get<long long>(),
-              design.solve["seconds"].get<double>(), design.solve["timed_out"].get<bool>() ? " (time limit reached)" : "");
+              design.solve->configuration.c_str(), design.solve->evaluations, design.solve->seconds,
+              design.solve->timed_out ? " (time limit reached)" : "");
   if (!design.refinement.empty()) {
     const nlohmann::json& r = design.refinement;
     std::printf("refined %zu patches: %.0f mm^2 of paper cut; redundant %.0f + %.0f mm^2 -> %.0f + %.0f mm^2\n",

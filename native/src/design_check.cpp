@@ -8,7 +8,7 @@ DesignCheck check_design(const Design& design, const DesignCheckOptions& options
   check.degrees_of_freedom = degrees_of_freedom(m);
   check.invariants = check_invariants(m, sample_motion(m, options.motion), options.tolerances);
   CollisionOptions collision = options.collision;
-  collision.ground_collision = options.ground_collision.value_or(design.ground_collision());
+  collision.ground_collision = options.ground_collision.value_or(design.options.ground_collision);
   check.ground_collision = collision.ground_collision;
   check.collisions = find_collisions(m, collision);
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "popup/error.h"
+#include "popup/pattern.h"
 #include "popup/output_file.h"
 
 namespace popup {
@@ -303,6 +304,79 @@ json tree_to_json(const LinkageTree& tree) {
           {"pull_tab", {{"enabled", tab.enabled}, {"throw", tab.throw_mm}, {"width", tab.width_mm}, {"handle", tab.handle_mm}}}};
 }
 
+namespace {
+
+json made_with_to_json(const MadeWith& made) {
+  json j = {{"ground_collision", made.ground_collision}};
+  if (made.search) {
+    const SearchRequest& s = *made.search;
+    j.update({{"preset", s.preset},
+              {"seed", s.seed},
+              {"max_mechanisms", s.max_mechanisms},
+              {"max_extended", s.max_extended},
+              {"alternatives", s.alternatives},
+              {"time_limit", s.time_limit_s},
+              {"refine", s.refine}});
+  }
+  return j;
+}
+
+bool read_flag(const Reader& r, const json& j, const std::string& where) {
+  if (!j.is_boolean()) r.fail(where, "expected true or false");
+  return j.get<bool>();
+}
+
+MadeWith read_made_with(const Reader& r, const json& j) {
+  if (!j.is_object()) r.fail("options", "expected an object");
+  MadeWith made;
+  if (j.contains("ground_collision")) made.ground_collision = read_flag(r, j["ground_collision"], "options.ground_collision");
+  if (!j.contains("preset")) return made;  // hand-built
+  SearchRequest s;
+  s.preset = r.text(j["preset"], "options.preset");
+  const json& seed = r.member(j, "options", "seed");
+  if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<long long>() >= 0))
+    r.fail("options.seed", "expected a whole number from 0");
+  s.seed = seed.get<std::uint64_t>();
+  s.max_mechanisms = r.integer(r.member(j, "options", "max_mechanisms"), "options.max_mechanisms", 0, 1000);
+  s.max_extended = r.integer(r.member(j, "options", "max_extended"), "options.max_extended", 0, 1000);
+  s.alternatives = r.integer(r.member(j, "options", "alternatives"), "options.alternatives", 0, 1000);
+  s.time_limit_s = r.number(r.member(j, "options", "time_limit"), "options.time_limit");
+  s.refine = read_flag(r, r.member(j, "options", "refine"), "options.refine");
+  made.search = s;
+  return made;
+}
+
+json solve_to_json(const SolveSummary& s) {
+  return {{"preset", s.preset},
+          {"configuration", s.configuration},
+          {"evaluations", s.evaluations},
+          {"repeats", s.repeats},
+          {"seconds", s.seconds},
+          {"evaluations_per_second", s.evaluations_per_second},
+          {"configurations", s.configurations},
+          {"device", s.device},
+          {"cancelled", s.cancelled},
+          {"timed_out", s.timed_out}};
+}
+
+SolveSummary read_solve_summary(const Reader& r, const json& j) {
+  if (!j.is_object()) r.fail("solve", "expected an object");
+  SolveSummary s;
+  for (auto [key, text] : {std::pair{"preset", &s.preset}, std::pair{"configuration", &s.configuration},
+                           std::pair{"device", &s.device}})
+    if (j.contains(key)) *text = r.text(j[key], std::string("solve.") + key);
+  for (auto [key, count] : {std::pair{"evaluations", &s.evaluations}, std::pair{"repeats", &s.repeats},
+                            std::pair{"configurations", &s.configurations}})
+    if (j.contains(key)) *count = static_cast<long long>(r.number(j[key], std::string("solve.") + key, 0, 1e18));
+  for (auto [key, value] : {std::pair{"seconds", &s.seconds}, std::pair{"evaluations_per_second", &s.evaluations_per_second}})
+    if (j.contains(key)) *value = r.number(j[key], std::string("solve.") + key);
+  for (auto [key, flag] : {std::pair{"cancelled", &s.cancelled}, std::pair{"timed_out", &s.timed_out}})
+    if (j.contains(key)) *flag = read_flag(r, j[key], std::string("solve.") + key);
+  return s;
+}
+
+}  // namespace
+
 json to_json(const Design& d) {
   json j;
   j["format"] = "popup-book/design";
@@ -313,8 +387,7 @@ json to_json(const Design& d) {
   for (const auto& [name, ref] : {std::pair{"source", &d.source}, std::pair{"target", &d.target}})
     if (*ref) patterns[name] = {{"path", (*ref)->path}, {"bounds", {(*ref)->bounds[0], (*ref)->bounds[1], (*ref)->bounds[2], (*ref)->bounds[3]}}};
   j["patterns"] = patterns;
-  j["options"] = d.options;
-  j["options"]["ground_collision"] = d.ground_collision();
+  j["options"] = made_with_to_json(d.options);
   j["linkage_tree"] = tree_to_json(d.tree);
   json patches = json::array();
   for (const Patch& p : d.mechanism.patches) {
@@ -360,7 +433,7 @@ json to_json(const Design& d) {
   if (!d.textures.empty()) j["textures"] = d.textures;
   if (!d.outlines.empty()) j["outlines"] = outlines_to_json(d.outlines);
   if (!d.refinement.empty()) j["refinement"] = d.refinement;
-  if (!d.solve.empty()) j["solve"] = d.solve;
+  if (d.solve) j["solve"] = solve_to_json(*d.solve);
   if (d.fidelity) j["fidelity"] = to_json(*d.fidelity);
   return j;
 }
@@ -395,12 +468,7 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
       *ref = p;
     }
   }
-  if (j.contains("options")) {
-    if (!j["options"].is_object()) r.fail("options", "expected an object");
-    d.options = j["options"];
-    if (d.options.contains("ground_collision") && !d.options["ground_collision"].is_boolean())
-      r.fail("options.ground_collision", "expected true or false");
-  }
+  if (j.contains("options")) d.options = read_made_with(r, j["options"]);
   d.tree = read_tree(r, r.member(j, "top level", "linkage_tree"));
   try {
     d.mechanism = build_mechanism(d.tree);
@@ -481,10 +549,7 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     }
     d.textures = textures;
   }
-  if (j.contains("solve")) {
-    if (!j["solve"].is_object()) r.fail("solve", "expected an object");
-    d.solve = j["solve"];
-  }
+  if (j.contains("solve")) d.solve = read_solve_summary(r, j["solve"]);
   if (j.contains("fidelity")) {
     try {
       d.fidelity = fidelity_from_json(j["fidelity"], "fidelity");

@@ -81,10 +81,9 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   common.page_height_mm = options.page.height_mm;
   common.source = PatternReference{source_path, source.bounds_mm()};
   common.target = PatternReference{target_path, target.bounds_mm()};
-  common.options = {{"preset", to_string(o.preset)},   {"seed", o.seed},
-                    {"max_mechanisms", o.max_mechanisms}, {"max_extended", o.max_extended},
-                    {"ground_collision", o.ground_collision}, {"time_limit", o.time_limit_s},
-                    {"alternatives", o.alternatives}, {"refine", options.refine}};
+  common.options.ground_collision = o.ground_collision;
+  common.options.search = SearchRequest{to_string(o.preset), o.seed,          o.max_mechanisms, o.max_extended,
+                                        o.alternatives,      o.time_limit_s, options.refine};
 
   std::vector<Finished> finished;
   for (const Solution& s : result.solutions) finished.push_back(finish(s, common, source, target, options));
@@ -101,16 +100,17 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
     design.alternatives.push_back(std::move(entry));
   }
   const SolveStats& stats = result.stats;
-  design.solve = {{"preset", to_string(o.preset)},
-                  {"configuration", finished.front().solution->configuration.describe()},
-                  {"evaluations", stats.evaluations},
-                  {"repeats", stats.repeats},
-                  {"seconds", stats.seconds},
-                  {"evaluations_per_second", stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0},
-                  {"configurations", stats.configurations},
-                  {"device", to_string(stats.device)},
-                  {"cancelled", stats.cancelled},
-                  {"timed_out", stats.timed_out}};
+  SolveSummary& summary = design.solve.emplace();
+  summary.preset = to_string(o.preset);
+  summary.configuration = finished.front().solution->configuration.describe();
+  summary.evaluations = stats.evaluations;
+  summary.repeats = stats.repeats;
+  summary.seconds = stats.seconds;
+  summary.evaluations_per_second = stats.seconds > 0 ? static_cast<double>(stats.evaluations) / stats.seconds : 0.0;
+  summary.configurations = stats.configurations;
+  summary.device = to_string(stats.device);
+  summary.cancelled = stats.cancelled;
+  summary.timed_out = stats.timed_out;
   return design;
 }
 

@@ -1,5 +1,7 @@
 #include "popup/fidelity.h"
 
+#include "popup/pattern.h"
+
 #include <cmath>
 
 #include "exact_polygons.h"

@@ -51,7 +51,7 @@ TEST(DesignCheck, NamesTheCrossingPatches) {
 
 TEST(DesignCheck, ThePageIsAnObstacleAsTheDesignSaysUnlessTold) {
   const Design d = read_design(testing::fixture_path("under_page"));
-  ASSERT_TRUE(d.ground_collision());
+  ASSERT_TRUE(d.options.ground_collision);
   const DesignCheck as_made = check_design(d);
   EXPECT_TRUE(as_made.ground_collision);
   EXPECT_TRUE(mentions(as_made.failures, "passes through the page"));

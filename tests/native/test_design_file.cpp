@@ -236,3 +236,44 @@ TEST(DesignFile, InvalidParametersAreRefusedThroughTheTree) {
 
 }  // namespace
 }  // namespace popup
+
+namespace popup {
+namespace {
+
+// What a design was made with and what the search did are typed, and read
+// back as solve wrote them; a hand-built design has neither.
+TEST(DesignFile, MadeWithAndSolveSummaryReadBackAsWritten) {
+  const std::string path = std::string(POPUP_SOURCE_DIR) + "/blend_samples/car_to_robot/design.json";
+  std::ifstream in(path);
+  const json raw = json::parse(in);
+  const Design solved = read_design(path);
+  ASSERT_TRUE(solved.options.search.has_value());
+  ASSERT_TRUE(solved.solve.has_value());
+  EXPECT_EQ(solved.options.search->seed, raw["options"]["seed"].get<std::uint64_t>());
+  EXPECT_EQ(solved.options.ground_collision, raw["options"]["ground_collision"].get<bool>());
+  EXPECT_EQ(solved.solve->evaluations, raw["solve"]["evaluations"].get<long long>());
+  EXPECT_EQ(solved.solve->configuration, raw["solve"]["configuration"].get<std::string>());
+  const json written = to_json(solved);
+  EXPECT_EQ(written["options"], raw["options"]);
+  EXPECT_EQ(written["solve"], raw["solve"]);
+
+  const Design hand = testing::example("pm_root");
+  EXPECT_FALSE(hand.options.search.has_value());
+  EXPECT_FALSE(hand.solve.has_value());
+  EXPECT_FALSE(to_json(hand).contains("solve"));
+
+  json bad = written;
+  bad["options"]["seed"] = -1;
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("options.seed"), std::string::npos);
+  bad = written;
+  bad["options"].erase("max_mechanisms");
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("options: missing \"max_mechanisms\""),
+            std::string::npos);
+  bad = written;
+  bad["solve"]["timed_out"] = "no";
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("solve.timed_out: expected true or false"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace popup

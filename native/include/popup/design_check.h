@@ -18,7 +18,7 @@
 namespace popup {
 
 struct DesignCheckOptions {
-  // Unset: as the design says (Design::options.ground_collision).
+  // Unset: as the design says (MadeWith::ground_collision).
   std::optional<bool> ground_collision;
   MotionOptions motion;         // the samples the invariants are checked on
   CollisionOptions collision;   // its ground_collision is replaced as above

@@ -36,19 +36,23 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
-#include "popup/energy.h"
+#include "popup/energy_terms.h"
 #include "popup/fidelity.h"
 #include "popup/mechanism.h"
 #include "popup/motion.h"
+#include "popup/page.h"
 #include "popup/patch_outline.h"
-#include "popup/pattern.h"
 
 namespace popup {
+
+struct Pattern;  // pattern.h
 
 // Larger design files are refused unread.
 constexpr std::size_t kMaxDesignFileBytes = std::size_t{256} << 20;
@@ -63,19 +67,50 @@ struct PatternReference {
   Eigen::Vector4d bounds = Eigen::Vector4d::Zero();
 };
 
+// What the search was asked for (design_from_pictures.h), as solve records it.
+struct SearchRequest {
+  std::string preset;  // "fast" or "paper"
+  std::uint64_t seed = 0;
+  int max_mechanisms = 0;
+  int max_extended = 0;
+  int alternatives = 0;
+  double time_limit_s = 0.0;  // 0: none
+  bool refine = true;
+};
+
+// What a design was made with ("options"): a hand-built design says only
+// whether the page is an obstacle.
+struct MadeWith {
+  bool ground_collision = false;
+  std::optional<SearchRequest> search;  // designs that solve made
+};
+
+// What the search did ("solve"); older designs may lack some members, read
+// as their defaults.
+struct SolveSummary {
+  std::string preset, configuration, device;
+  long long evaluations = 0;
+  long long repeats = 0;
+  long long configurations = 0;
+  double seconds = 0.0;
+  double evaluations_per_second = 0.0;
+  bool cancelled = false;
+  bool timed_out = false;
+};
+
 struct Design {
   double page_width_mm = 210.0;
   double page_height_mm = 210.0;
   std::optional<PatternReference> source, target;
-  nlohmann::json options = nlohmann::json::object();
+  MadeWith options;
   LinkageTree tree;
   Mechanism mechanism;
   Motion motion;  // empty until simulated
   std::optional<EnergyTerms> energy;
   // Written by the optimiser and kept as they are: the ranked alternatives
-  // ([{energy, linkage_tree}]) and what the search did ({evaluations, ...}).
+  // ([{energy, configuration, linkage_tree, outlines, fidelity}]).
   nlohmann::json alternatives = nlohmann::json::array();
-  nlohmann::json solve = nlohmann::json::object();
+  std::optional<SolveSummary> solve;
   // Written by `popup-book paint`: one entry per face, {patch, face
   // "front"|"back", path (relative to the design file), origin [x, y] (the
   // image's top-left corner in the patch's flat frame, mm), size [w, h] mm},
@@ -88,8 +123,6 @@ struct Design {
   // What a reader sees of each flat state (fidelity.h), for the patches as
   // they are (refined ones included).
   std::optional<Fidelity> fidelity;
-
-  bool ground_collision() const { return options.value("ground_collision", false); }
 };
 
 // Rebuilds the mechanism from the tree (with the design's outlines) and

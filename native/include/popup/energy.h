@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "popup/collision.h"
+#include "popup/energy_terms.h"
 #include "popup/flat_state.h"
 #include "popup/mechanism.h"
 #include "popup/pattern.h"
@@ -62,24 +63,6 @@ struct EnergyOptions {
   CollisionOptions collision;  // ground_collision: the page is an obstacle
   // Skip the collision check (the caller checks it itself).
   bool check_collisions = true;
-};
-
-struct EnergyTerms {
-  double E = 0.0, Ec = 0.0, Ea = 0.0, Ef = 0.0;
-  // What the search ranks by: E, or the Seen sum (EnergyOptions::objective);
-  // collisions and invalid designs score as for E.
-  double objective = 0.0;
-  // Seen only: each state's IoU once refined, estimated on the rasters.
-  double seen_iou[2] = {0.0, 0.0};
-  bool collision_free = false;
-  bool valid = true;
-  // False when evaluation stopped early because the design could not beat
-  // the bound it was given: E is then a lower bound and the collision check
-  // (and perhaps Ec) was skipped.
-  bool complete = true;
-  // Normalised areas behind Ea, per state: redundant |S \ U| and unrepresented |U \ S|.
-  double redundant[2] = {0.0, 0.0};
-  double unrepresented[2] = {0.0, 0.0};
 };
 
 // The Seen sum from its terms: ls (Ec + ws sum_s (1 - iou_s)) + (1 - ls) Ef.

@@ -16,9 +16,10 @@
 #include <nlohmann/json.hpp>
 
 #include "popup/mechanism.h"
-#include "popup/pattern.h"
 
 namespace popup {
+
+struct Pattern;  // pattern.h
 
 // Areas in mm^2, per flat state (0 untransformed, 1 transformed).
 struct CoverageAreas {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "popup/page.h"
 #include "popup/geometry.h"
 
 namespace popup {
@@ -88,10 +89,6 @@ Pattern load_pattern(const std::string& path, const PatternOptions& options = {}
 // picture is not copied: the pattern's image shares its pixels.
 Pattern analyse_picture(const cv::Mat& picture, const std::string& name, const PatternOptions& options = {});
 
-// A book's page, each side in millimetres: what place_on_page and the design
-// file accept.
-constexpr double kMinPageMm = 50.0;
-constexpr double kMaxPageMm = 1000.0;
 // Throws popup::Error unless both sides lie in kMinPageMm..kMaxPageMm.
 void check_page_size(double width_mm, double height_mm);
 
