@@ -15,9 +15,9 @@ bl_info = {
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bake, operators, panel, preferences, properties
+from . import bake, hints, operators, panel, preferences, properties
 
-_classes = preferences.classes + operators.classes + panel.classes
+_classes = preferences.classes + operators.classes + hints.classes + panel.classes
 
 
 @persistent
@@ -30,11 +30,13 @@ def register():
     for cls in _classes:
         bpy.utils.register_class(cls)
     bpy.app.handlers.load_post.append(_upgrade_old_pull)
+    hints.register()
     if hasattr(bpy.data, "objects"):  # not while Blender starts (load_post comes then)
         bake.upgrade_old_pull()
 
 
 def unregister():
+    hints.unregister()
     if _upgrade_old_pull in bpy.app.handlers.load_post:
         bpy.app.handlers.load_post.remove(_upgrade_old_pull)
     for cls in reversed(_classes):

@@ -1,6 +1,9 @@
-"""The 3D View sidebar's "Pop-up" tab: Generate Pop-up (its options locked
-while solving), the pop-up itself (Pull and its tools), its ranked designs,
-and the preview and blueprint, each a panel of its own."""
+"""The 3D View sidebar's "Pop-up" tab, ordered by use and with the buttons
+first, so that Generate and the outputs stay in reach with every panel open:
+Generate Pop-up (the pictures and Generate; its options, locked while
+solving, in sub-panels), the pop-up itself (Pull, its tools, Render Preview
+and Export Blueprint, then what it is), the preview's and blueprint's
+settings, and the ranked designs, each a panel of its own."""
 import json
 
 import bpy
@@ -38,20 +41,10 @@ class POPUP_PT_generate(_Sidebar, bpy.types.Panel):
             return
         settings = context.scene.popup
         progress = context.window_manager.popup_progress
-        col = layout.column()
-        col.enabled = not progress.running  # a solve uses the settings it started with
-        paths = _split(col.column())
+        paths = _split(layout.column())
+        paths.enabled = not progress.running  # a solve uses the settings it started with
         paths.prop(settings, "source", text="Source")
         paths.prop(settings, "target", text="Target")
-        _split(col.column()).prop(settings, "page_preset", text="Page")
-        sub = col.column(align=True)
-        sub.prop(settings, "page_width", text="Width (mm)")
-        sub.prop(settings, "page_height", text="Height (mm)")
-        sub = col.column(align=True)
-        sub.prop(settings, "max_mechanisms", text="Mechanisms")
-        sub.prop(settings, "max_extended", text="Extended Patches")
-        col.prop(settings, "ground_collision")
-        _split(col.column()).prop(settings, "preset")
         if progress.running:
             box = layout.box()
             box.prop(progress, "fraction", slider=True, text="Solving")
@@ -63,9 +56,8 @@ class POPUP_PT_generate(_Sidebar, bpy.types.Panel):
             layout.operator("popup.generate", icon="MOD_ARRAY")
 
 
-class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
-    bl_label = "More Options"
-    bl_idname = "POPUP_PT_generate_more"
+class _GenerateOptions(_Sidebar):
+    """A closed sub-panel of Generate's options, locked while solving."""
     bl_parent_id = "POPUP_PT_generate"
     bl_options = {"DEFAULT_CLOSED"}
 
@@ -74,9 +66,32 @@ class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
         return solver.module is not None
 
     def draw(self, context):
-        settings = context.scene.popup
         col = self.layout.column()
         col.enabled = not context.window_manager.popup_progress.running
+        self.draw_options(col, context.scene.popup)
+
+
+class POPUP_PT_generate_page(_GenerateOptions, bpy.types.Panel):
+    bl_label = "Page and Mechanisms"
+    bl_idname = "POPUP_PT_generate_page"
+
+    def draw_options(self, col, settings):
+        _split(col.column()).prop(settings, "page_preset", text="Page")
+        sub = col.column(align=True)
+        sub.prop(settings, "page_width", text="Width (mm)")
+        sub.prop(settings, "page_height", text="Height (mm)")
+        sub = col.column(align=True)
+        sub.prop(settings, "max_mechanisms", text="Mechanisms")
+        sub.prop(settings, "max_extended", text="Extended Patches")
+        col.prop(settings, "ground_collision")
+        _split(col.column()).prop(settings, "preset")
+
+
+class POPUP_PT_generate_more(_GenerateOptions, bpy.types.Panel):
+    bl_label = "More Options"
+    bl_idname = "POPUP_PT_generate_more"
+
+    def draw_options(self, col, settings):
         sub = col.column(align=True)
         sub.prop(settings, "seed")
         sub.prop(settings, "threads")
@@ -84,8 +99,8 @@ class POPUP_PT_generate_more(_Sidebar, bpy.types.Panel):
         col.prop(settings, "refine")
         sub = col.column(align=True)
         sub.prop(settings, "dpi", text="Texture (dpi)")
-        sub.prop(settings, "redundant_paint")
         sub.prop(settings, "thickness", text="Thickness (mm)")
+        _split(col.column()).prop(settings, "redundant_paint", text="Bare Paper")
 
 
 def _energy_text(energy):
@@ -99,8 +114,12 @@ def _fidelity_text(fidelity):
 
 
 class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
-    bl_label = "Pop-up"
+    bl_label = ""  # the header names the pop-up (draw_header)
     bl_idname = "POPUP_PT_popup"
+
+    def draw_header(self, context):
+        root = operators.active_root(context)
+        self.layout.label(text="Pop-up" if root is None else root.name, icon="EMPTY_ARROWS")
 
     def draw(self, context):
         layout = self.layout
@@ -110,9 +129,23 @@ class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
             _last_result(layout, context)
             return
         design = popup_scene.design_of(root)
-        layout.label(text=root.name, icon="EMPTY_ARROWS")
         if bake.PULL in root:
             layout.prop(root, bake.PULL_PATH, text="Pull", slider=True)
+        progress = context.window_manager.popup_progress
+        if progress.rendering:
+            box = layout.box()
+            box.prop(progress, "render_fraction", slider=True, text="Rendering")
+            box.label(text=progress.render_status)
+            box.operator("popup.cancel_render", icon="CANCEL")
+            layout.operator("popup.export_blueprint", icon="FILE_BLANK")
+        else:
+            row = layout.row(align=True)
+            row.operator("popup.render_preview", text="Preview", icon="RENDER_ANIMATION")
+            row.operator("popup.export_blueprint", text="Blueprint", icon="FILE_BLANK")
+        col = layout.column(align=True)
+        col.operator("popup.bake", icon="KEYINGSET")
+        col.operator("popup.resimulate", icon="FILE_REFRESH")
+        col.operator("popup.check", icon="CHECKMARK")
         col = layout.column(align=True)
         energy = design.get("energy") or {}
         col.label(text="Energy %s" % _energy_text(energy))
@@ -134,10 +167,6 @@ class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
             else:
                 hint.label(text="Turned by Pull about its hinge:", icon="INFO")
                 hint.label(text="move Pull; edit outlines in Edit Mode")
-        col = layout.column(align=True)
-        col.operator("popup.bake", icon="KEYINGSET")
-        col.operator("popup.resimulate", icon="FILE_REFRESH")
-        col.operator("popup.check", icon="CHECKMARK")
         _last_result(layout, context)
 
 
@@ -175,8 +204,11 @@ class POPUP_PT_ranked(_Sidebar, bpy.types.Panel):
 
 
 class POPUP_PT_output(_Sidebar, bpy.types.Panel):
-    bl_label = "Preview and Blueprint"
+    """The settings of Render Preview and Export Blueprint (their buttons are
+    the Pop-up panel's)."""
+    bl_label = "Preview and Blueprint Settings"
     bl_idname = "POPUP_PT_output"
+    bl_options = {"DEFAULT_CLOSED"}
 
     @classmethod
     def poll(cls, context):
@@ -185,7 +217,6 @@ class POPUP_PT_output(_Sidebar, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.popup
-        progress = context.window_manager.popup_progress
         col = layout.column()
         _split(col.column()).prop(settings, "quality")
         full = col.column()
@@ -196,17 +227,9 @@ class POPUP_PT_output(_Sidebar, bpy.types.Panel):
         sub.prop(settings, "resolution_y")
         sub.prop(settings, "samples")
         _split(col.column()).prop(settings, "preview_path", text="Video")
-        if progress.rendering:
-            box = layout.box()
-            box.prop(progress, "render_fraction", slider=True, text="Rendering")
-            box.label(text=progress.render_status)
-            box.operator("popup.cancel_render", icon="CANCEL")
-        else:
-            layout.operator("popup.render_preview", icon="RENDER_ANIMATION")
         col = _split(layout.column())
         col.prop(settings, "blueprint_path", text="PDF")
         col.prop(settings, "paper")
-        layout.operator("popup.export_blueprint", icon="FILE_BLANK")
 
 
 def _wrap(text, width):
@@ -220,4 +243,5 @@ def _wrap(text, width):
     return lines + ([line] if line else [])
 
 
-classes = (POPUP_PT_generate, POPUP_PT_generate_more, POPUP_PT_popup, POPUP_PT_output, POPUP_PT_ranked)
+classes = (POPUP_PT_generate, POPUP_PT_generate_page, POPUP_PT_generate_more, POPUP_PT_popup, POPUP_PT_output,
+           POPUP_PT_ranked)

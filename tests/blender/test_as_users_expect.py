@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from conftest import (PICTURES, PULL_PATH, SMALL, ffprobe, operator_error, patch_objects, set_generate_settings,
-                      world_vertices_design)
+                      set_pull, world_vertices_design)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLI = ROOT / "addon" / "popup_cli.py"
@@ -412,7 +412,39 @@ def test_panel_headless_and_cli_give_the_same_design(fresh_scene, pictures, tmp_
         assert design["options"] == panel["options"]
 
 
+def test_rotating_a_driven_patch_says_so_at_once(popup, fresh_scene):
+    """The moment a hinged patch is rotated by hand (its angle is Pull's),
+    the user is told; selecting it, moving Pull or changing the frame says
+    nothing."""
+    shown = bpy.context.window_manager.popup_progress
+    driven = next(o for o in patch_objects(popup).values() if o.animation_data is not None
+                  and any(fc.data_path == "rotation_euler" for fc in o.animation_data.drivers))
+    for obj in fresh_scene.objects:
+        obj.select_set(False)
+    driven.select_set(True)
+    shown.last_result = ""
+    bpy.context.view_layer.update()
+    set_pull(popup, 0.4)
+    fresh_scene.frame_set(fresh_scene.frame_current + 1)
+    assert shown.last_result == ""
+    angle = driven.rotation_euler.x
+    driven.rotation_euler.x = angle + 0.5
+    bpy.context.view_layer.update()
+    assert "'%s'" % driven.name in shown.last_result and "Pull" in shown.last_result, shown.last_result
+    assert driven.rotation_euler.x == pytest.approx(angle)  # the driver kept it where Pull puts it
+
+
 # -- Item 8: the panel's conventions -----------------------------------------------------------------------------
+
+def test_the_buttons_come_first_and_settings_wait_in_closed_panels():
+    """With every panel open, Generate and the outputs stay in reach: the
+    panels with the buttons are open and first, the settings closed below."""
+    from popup_book import panel
+    order = [c.bl_idname for c in panel.classes if not getattr(c, "bl_parent_id", "")]
+    assert order[:2] == ["POPUP_PT_generate", "POPUP_PT_popup"]
+    for cls in panel.classes:
+        closed = "DEFAULT_CLOSED" in getattr(cls, "bl_options", set())
+        assert closed == (cls.bl_idname not in ("POPUP_PT_generate", "POPUP_PT_popup", "POPUP_PT_ranked")), cls
 
 def test_every_option_has_a_tooltip_and_a_title_case_label(fresh_scene):
     settings = fresh_scene.popup
