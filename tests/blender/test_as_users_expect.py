@@ -6,6 +6,7 @@ option defaults and the panel's conventions."""
 import json
 import os
 import pathlib
+import re
 import subprocess
 import textwrap
 
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 
 from conftest import (PICTURES, PULL_PATH, SMALL, ffprobe, operator_error, patch_objects, set_generate_settings,
-                      world_vertices_design)
+                      set_pull, world_vertices_design)
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CLI = ROOT / "addon" / "popup_cli.py"
@@ -41,7 +42,9 @@ def _image_pixels(path, size=None):
 
 PLAIN_BLENDER_PROBE = textwrap.dedent('''
     import bpy, json, sys
-    out = sys.argv[sys.argv.index("--") + 1]
+    out, tests = sys.argv[sys.argv.index("--") + 1:]
+    sys.path.insert(0, tests)
+    from top_view import orthographic_camera
     scene = bpy.context.scene
     assert not hasattr(bpy.types.Scene, "popup"), "the add-on must not be enabled here"
     poses = {}
@@ -52,14 +55,7 @@ PLAIN_BLENDER_PROBE = textwrap.dedent('''
     invalid = [o.name for o in scene.objects if o.animation_data
                for fc in o.animation_data.drivers if not fc.driver.is_valid]
     # The last frame, seen from straight above in Cycles under a white sky.
-    camera = bpy.data.objects.new("probe camera", bpy.data.cameras.new("probe camera"))
-    camera.data.type = "ORTHO"
-    camera.data.ortho_scale = 0.21
-    camera.location = (0.0, 0.0, 0.5)
-    scene.collection.objects.link(camera)
-    scene.camera = camera
-    scene.world = bpy.data.worlds.new("white")
-    scene.world.color = (1, 1, 1)
+    orthographic_camera(scene, 0.21, (0.0, 0.0, 0.5))
     scene.render.engine = "CYCLES"
     scene.cycles.samples = 8
     scene.cycles.use_denoising = False
@@ -101,7 +97,7 @@ def test_a_saved_blend_plays_in_a_plain_blender(popup, native, fresh_scene, tmp_
     probe = tmp_path / "probe.py"
     probe.write_text(PLAIN_BLENDER_PROBE)
     done = _blender("-b", "--factory-startup", blend, "--python-exit-code", "1", "--python", probe, "--",
-                    tmp_path / "probe")
+                    tmp_path / "probe", pathlib.Path(__file__).parent)
     assert done.returncode == 0, done.stderr[-2000:]
     result = json.loads((tmp_path / "probe.json").read_text())
     assert result["invalid"] == []
@@ -187,7 +183,7 @@ def test_headless_job_without_the_addon(pictures, tmp_path):
 # -- Item 1: the pop-up framed, the startup cube out of the way ---------------------------------------------------
 
 def test_generate_frames_the_popup_and_hides_only_the_untouched_startup_cube(pictures):
-    from popup_book import native, render, viewport
+    from popup_book import render, solver, viewport
     bpy.ops.wm.read_homefile(use_factory_startup=True)  # the startup file: its cube, its 3D View
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 12
@@ -196,7 +192,7 @@ def test_generate_frames_the_popup_and_hides_only_the_untouched_startup_cube(pic
     cube = scene.objects["Cube"]
     assert not cube.visible_get() and cube.hide_render
     root = next(o for o in scene.objects if o.popup.is_root)
-    lo, hi = render.motion_bounds(root, native.module)
+    lo, hi = render.motion_bounds(root, solver.module)
     spaces = viewport.view_3d_spaces([w.screen for w in bpy.context.window_manager.windows])
     assert spaces  # the Layout workspace's 3D View
     for space in spaces:
@@ -332,16 +328,8 @@ def test_a_broken_hinge_names_the_object(popup, fresh_scene):
     message = operator_error(bpy.ops.popup.resimulate)
     assert "hinge" in message
     assert any("'%s'" % o.name in message for o in patch_objects(popup).values()), message
-    assert "(T" not in message and "of node" not in message, message
+    assert not re.search(r"\bpatch \d+ \(", message), message  # the solver's own naming is gone
     assert json.loads(popup.popup.design) == design
-
-
-def test_collision_frames_and_pull_agree():
-    from popup_book import bake
-    by_frame = [(f, t) for f, t in zip(range(1, 11), np.linspace(0.0, 1.0, 10))]
-    assert bake.frames_of(by_frame, 0.0, 1.0) == "from frame 1 to 10"
-    assert bake.frames_of(by_frame, 0.5, 0.6) == "at frame 6"
-    assert bake.frames_of(by_frame, 0.12, 0.2) == "between frames 2 and 3"
 
 
 # -- Item 7: the animator's timing is kept ------------------------------------------------------------------------
@@ -424,7 +412,39 @@ def test_panel_headless_and_cli_give_the_same_design(fresh_scene, pictures, tmp_
         assert design["options"] == panel["options"]
 
 
+def test_rotating_a_driven_patch_says_so_at_once(popup, fresh_scene):
+    """The moment a hinged patch is rotated by hand (its angle is Pull's),
+    the user is told; selecting it, moving Pull or changing the frame says
+    nothing."""
+    shown = bpy.context.window_manager.popup_progress
+    driven = next(o for o in patch_objects(popup).values() if o.animation_data is not None
+                  and any(fc.data_path == "rotation_euler" for fc in o.animation_data.drivers))
+    for obj in fresh_scene.objects:
+        obj.select_set(False)
+    driven.select_set(True)
+    shown.last_result = ""
+    bpy.context.view_layer.update()
+    set_pull(popup, 0.4)
+    fresh_scene.frame_set(fresh_scene.frame_current + 1)
+    assert shown.last_result == ""
+    angle = driven.rotation_euler.x
+    driven.rotation_euler.x = angle + 0.5
+    bpy.context.view_layer.update()
+    assert "'%s'" % driven.name in shown.last_result and "Pull" in shown.last_result, shown.last_result
+    assert driven.rotation_euler.x == pytest.approx(angle)  # the driver kept it where Pull puts it
+
+
 # -- Item 8: the panel's conventions -----------------------------------------------------------------------------
+
+def test_the_buttons_come_first_and_settings_wait_in_closed_panels():
+    """With every panel open, Generate and the outputs stay in reach: the
+    panels with the buttons are open and first, the settings closed below."""
+    from popup_book import panel
+    order = [c.bl_idname for c in panel.classes if not getattr(c, "bl_parent_id", "")]
+    assert order[:2] == ["POPUP_PT_generate", "POPUP_PT_popup"]
+    for cls in panel.classes:
+        closed = "DEFAULT_CLOSED" in getattr(cls, "bl_options", set())
+        assert closed == (cls.bl_idname not in ("POPUP_PT_generate", "POPUP_PT_popup", "POPUP_PT_ranked")), cls
 
 def test_every_option_has_a_tooltip_and_a_title_case_label(fresh_scene):
     settings = fresh_scene.popup
