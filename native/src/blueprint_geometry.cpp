@@ -87,6 +87,25 @@ int edge_holding(const Polygon2& polygon, const Segment& s) {
   return -1;
 }
 
+Polygon2 convex_hull(std::vector<Vec2> points) {
+  std::sort(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  if (points.size() < 3) return points;
+  Polygon2 hull(2 * points.size());
+  size_t k = 0;
+  for (size_t i = 0; i < points.size(); ++i) {  // the lower chain, then the upper (Andrew's monotone chain)
+    while (k >= 2 && cross(hull[k - 1] - hull[k - 2], points[i] - hull[k - 2]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
+    while (k >= lower && cross(hull[k - 1] - hull[k - 2], points[i] - hull[k - 2]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k - 1);  // the last point is the first again
+  return hull;
+}
+
 std::vector<Polygon2> paper_of(const Piece& piece) {
   std::vector<Polygon2> parts;
   for (const PieceFace& f : piece.faces) parts.push_back(f.outline);

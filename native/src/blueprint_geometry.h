@@ -35,6 +35,9 @@ bool collinear_overlap(const Segment& s, const Vec2& a, const Vec2& b, double& t
 // Which polygon edge contains the segment, or -1.
 int edge_holding(const Polygon2& polygon, const Segment& s);
 
+// The convex hull, counter-clockwise (y up), without collinear points.
+Polygon2 convex_hull(std::vector<Vec2> points);
+
 // Everything of a piece that is paper: faces and tabs.
 std::vector<Polygon2> paper_of(const Piece& piece);
 std::vector<Vec2> points_of(const Piece& piece);

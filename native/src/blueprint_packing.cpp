@@ -1,8 +1,10 @@
 #include "blueprint_packing.h"
 
 #include <algorithm>
-#include <bitset>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "blueprint_geometry.h"
 #include "popup/error.h"
@@ -14,17 +16,28 @@ namespace {
 // Packing by the pieces' shapes, not their boxes: each sheet is a grid of
 // 1 mm cells, a piece marks every cell within half the gap (plus the cell's
 // half diagonal) of its paper or caption, and goes where its marks meet
-// none already taken, at any quarter turn, nearest the sheet's top-left
-// corner. Two pieces whose marks do not meet are at least the gap apart:
-// a point halfway between two closer points would lie in a cell both mark.
+// none already taken. Two pieces whose marks do not meet are at least the
+// gap apart: a point halfway between two closer points would lie in a cell
+// both mark. The paper has no grain to keep, so a piece may turn to any of
+// the angles that lay one of its long outer edges along the sheet's edges.
 constexpr double kCellMm = 1.0;
-constexpr int kMaxCells = 320;  // columns of a sheet grid (paper width plus padding)
-using CellRow = std::bitset<kMaxCells>;
+constexpr int kWords = 5;  // 64-cell words in a grid row: 320 columns, the paper's width and padding
+constexpr int kMaxCells = 64 * kWords;
+using Row = std::array<uint64_t, kWords + 2>;  // two spare words: a row shifted right spills into them
+
+bool marked(const Row& row, int x) { return (row[x >> 6] >> (x & 63)) & 1u; }
+void mark(Row& row, int x) { row[x >> 6] |= uint64_t{1} << (x & 63); }
 
 struct Footprint {
   Vec2 size = Vec2::Zero();   // the piece's box, mm
   int width = 0, height = 0;  // the same in whole cells
-  std::vector<CellRow> rows;  // height + 2 pad rows, width + 2 pad columns, box corner at (pad, pad)
+  std::vector<Row> rows;      // height + 2 pad rows, width + 2 pad columns, box corner at (pad, pad)
+  std::vector<int> first_word, last_word;  // each row's words that hold marks (last < first: none)
+  std::vector<int> order;     // the rows with marks, most marked first: they meet others' soonest
+  // The rows with the longest runs of marks, and where those start and how
+  // long they are: a place is only tried where the sheet is free for them.
+  std::array<int, 2> run_row{}, run_start{}, run_length{};
+  double paper = 0.0;         // mm^2 of paper
 };
 
 // The caption above a piece, as a box of paper for the packing.
@@ -34,109 +47,294 @@ Polygon2 caption_box(const Piece& piece) {
   return {at + Vec2(0, -kCaptionMm), at + Vec2(w, -kCaptionMm), at + Vec2(w, 1.0), at + Vec2(0, 1.0)};
 }
 
+// Marks the cells whose centres lie inside a part (scan lines, even-odd) or
+// within `reach` of its outline (each edge's capsule).
 Footprint footprint(const Piece& piece, double reach, int pad) {
   Footprint f;
   const Vec2 size = piece.bounds.sizes();
   f.size = size;
   f.width = static_cast<int>(std::ceil(size.x() / kCellMm - 1e-9));
   f.height = static_cast<int>(std::ceil(size.y() / kCellMm - 1e-9));
-  f.rows.assign(f.height + 2 * pad, CellRow());
+  const int columns = f.width + 2 * pad, rows = f.height + 2 * pad;
+  f.rows.assign(rows, Row{});
   std::vector<Polygon2> parts = paper_of(piece);
+  for (const Polygon2& part : parts) f.paper += std::abs(signed_area(part));
   parts.push_back(caption_box(piece));
-  const Vec2 origin = piece.bounds.min();
+  const Vec2 origin = piece.bounds.min() - Vec2::Constant(pad * kCellMm);
+  auto centre = [&](int x, int y) -> Vec2 { return origin + kCellMm * Vec2(x + 0.5, y + 0.5); };
+  auto clamp_cell = [](double v, int hi) { return std::clamp(static_cast<int>(std::floor(v / kCellMm)), 0, hi); };
   for (const Polygon2& part : parts) {
-    Eigen::AlignedBox2d box;
-    for (const Vec2& v : part) box.extend(v - origin);
-    const int x0 = std::max(0, static_cast<int>(std::floor((box.min().x() - reach) / kCellMm)) + pad);
-    const int x1 = std::min(f.width + 2 * pad - 1, static_cast<int>(std::ceil((box.max().x() + reach) / kCellMm)) + pad);
-    const int y0 = std::max(0, static_cast<int>(std::floor((box.min().y() - reach) / kCellMm)) + pad);
-    const int y1 = std::min(f.height + 2 * pad - 1, static_cast<int>(std::ceil((box.max().y() + reach) / kCellMm)) + pad);
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        if (f.rows[y][x]) continue;
-        const Vec2 centre = origin + kCellMm * Vec2(x - pad + 0.5, y - pad + 0.5);
-        if (contains(part, centre) || distance_to_boundary(part, centre) < reach) f.rows[y].set(x);
+    const size_t n = part.size();
+    for (int y = 0; y < rows; ++y) {
+      const double cy = centre(0, y).y();
+      std::vector<double> crossings;
+      for (size_t i = 0; i < n; ++i) {
+        const Vec2 &a = part[i], &b = part[(i + 1) % n];
+        if ((a.y() > cy) != (b.y() > cy)) crossings.push_back(a.x() + (cy - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
       }
+      std::sort(crossings.begin(), crossings.end());
+      for (size_t k = 0; k + 1 < crossings.size(); k += 2)
+        for (int x = clamp_cell(crossings[k] - origin.x() - 0.5 * kCellMm, columns - 1);
+             x <= clamp_cell(crossings[k + 1] - origin.x(), columns - 1); ++x) {
+          const double cx = centre(x, y).x();
+          if (cx > crossings[k] && cx < crossings[k + 1]) mark(f.rows[y], x);
+        }
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const Vec2 &a = part[i], &b = part[(i + 1) % n];
+      const Vec2 lo = a.cwiseMin(b) - origin - Vec2::Constant(reach), hi = a.cwiseMax(b) - origin + Vec2::Constant(reach);
+      for (int y = clamp_cell(lo.y(), rows - 1); y <= clamp_cell(hi.y(), rows - 1); ++y)
+        for (int x = clamp_cell(lo.x(), columns - 1); x <= clamp_cell(hi.x(), columns - 1); ++x)
+          if (!marked(f.rows[y], x) && distance_to_segment(centre(x, y), a, b) < reach) mark(f.rows[y], x);
+    }
   }
+  std::vector<int> counts(rows, 0);
+  f.first_word.assign(rows, 0);
+  f.last_word.assign(rows, -1);
+  for (int y = 0; y < rows; ++y)
+    for (int w = 0; w < kWords; ++w) {
+      if (!f.rows[y][w]) continue;
+      if (f.last_word[y] < 0) f.first_word[y] = w;
+      f.last_word[y] = w;
+      counts[y] += __builtin_popcountll(f.rows[y][w]);
+    }
+  for (int y = 0; y < rows; ++y)
+    if (counts[y] > 0) f.order.push_back(y);
+  std::stable_sort(f.order.begin(), f.order.end(), [&](int a, int b) { return counts[a] > counts[b]; });
+  std::vector<std::array<int, 3>> runs;  // length, row, start: each row's longest
+  for (int y = 0; y < rows; ++y) {
+    std::array<int, 3> longest{0, y, 0};
+    for (int x = 0, start = 0; x <= columns; ++x) {
+      if (x < columns && marked(f.rows[y], x)) continue;
+      if (x - start > longest[0]) longest = {x - start, y, start};
+      start = x + 1;
+    }
+    runs.push_back(longest);
+  }
+  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a[0] > b[0]; });
+  for (size_t k = 0; k < 2 && k < runs.size(); ++k)
+    f.run_length[k] = runs[k][0], f.run_row[k] = runs[k][1], f.run_start[k] = runs[k][2];
   return f;
 }
 
-struct SheetGrid {
-  Vec2 size = Vec2::Zero();   // the printable area, mm
-  int width = 0, height = 0, pad = 0;
-  std::vector<CellRow> rows;
-  SheetGrid(const Vec2& mm, int p)
-      : size(mm), width(static_cast<int>(std::ceil(mm.x() / kCellMm))), height(static_cast<int>(std::ceil(mm.y() / kCellMm))),
-        pad(p), rows(height + 2 * p + 1) {}
+// Bit i of the result is bit i + k of `row`.
+Row shifted_down(const Row& row, int k) {
+  Row out{};
+  const int q = k >> 6, s = k & 63;
+  for (int w = 0; w + q < kWords + 2; ++w) {
+    out[w] = row[w + q] >> s;
+    if (s && w + q + 1 < kWords + 2) out[w] |= row[w + q + 1] << (64 - s);
+  }
+  return out;
+}
 
+// Bit p set where bits p .. p + length - 1 of `row` all are.
+Row runs_of(Row row, int length) {
+  for (int have = 1; have < length;) {
+    const int step = std::min(have, length - have);
+    const Row later = shifted_down(row, step);
+    for (int w = 0; w < kWords + 2; ++w) row[w] &= later[w];
+    have += step;
+  }
+  return row;
+}
+
+// Where on a sheet a piece goes, of the places it fits: nearest the top
+// edge then the left, or the reverse, or its bottom edge highest, or the box
+// round the sheet's pieces smallest (into a gap of another first).
+enum class Placement { TopLeft, LeftTop, LowestBottom, SmallestBox };
+
+struct SheetGrid {
+  Vec2 size = Vec2::Zero();  // the printable area, mm
+  std::vector<Row> rows;
+  double paper = 0.0;        // mm^2 placed on it
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // the box round the pieces' boxes placed on it, cells
+  SheetGrid(const Vec2& mm, int pad)
+      : size(mm), rows(static_cast<size_t>(std::ceil(mm.y() / kCellMm)) + 2 * pad + 1) {}
+
+  // Row `r` of the footprint moved `x` cells right, word `w` of it.
+  static uint64_t shifted(const Footprint& f, int r, int x, int w) {
+    const int q = w - (x >> 6), s = x & 63;
+    const Row& row = f.rows[r];
+    const uint64_t here = q >= 0 && q < kWords ? row[q] << s : 0;
+    const uint64_t below = s && q - 1 >= 0 && q - 1 < kWords ? row[q - 1] >> (64 - s) : 0;
+    return here | below;
+  }
   bool free_at(const Footprint& f, int x, int y) const {
-    for (size_t r = 0; r < f.rows.size(); ++r)
-      if ((rows[y + r] & (f.rows[r] << x)).any()) return false;
+    for (int r : f.order) {
+      const Row& sheet = rows[y + r];
+      for (int w = f.first_word[r] + (x >> 6); w <= f.last_word[r] + (x >> 6) + 1 && w < kWords + 2; ++w)
+        if (sheet[w] & shifted(f, r, x, w)) return false;
+    }
     return true;
   }
-  // The free place nearest the top-left corner (rows first), or false.
-  bool find(const Footprint& f, int& at_x, int& at_y) const {
-    // The piece's box inside the printable area (mm; its last cell may stick out of the grid's last).
-    for (int y = 0; y * kCellMm + f.size.y() <= size.y() - 1e-7; ++y)
-      for (int x = 0; x * kCellMm + f.size.x() <= size.x() - 1e-7; ++x)
-        if (free_at(f, x, y)) {
-          at_x = x, at_y = y;
-          return true;
+  // The free place for the footprint that scores lowest by `rule` (below
+  // `score` as given), its box inside the printable area (mm: its last cell
+  // may stick out of the grid's last).
+  bool find(const Footprint& f, Placement rule, int& at_x, int& at_y, long& score) const {
+    bool found = false;
+    const int last_x = static_cast<int>(std::floor((size.x() - f.size.x() - 1e-7) / kCellMm));
+    for (int y = 0; y * kCellMm + f.size.y() <= size.y() - 1e-7; ++y) {
+      Row candidates;  // bit x: the footprint's longest runs of marks lie on free cells at x
+      candidates.fill(~uint64_t{0});
+      for (int k = 0; k < 2; ++k) {
+        if (f.run_length[k] == 0) continue;
+        Row open;
+        for (int w = 0; w < kWords + 2; ++w) open[w] = ~rows[y + f.run_row[k]][w];
+        const Row starts = shifted_down(runs_of(open, f.run_length[k]), f.run_start[k]);
+        for (int w = 0; w < kWords + 2; ++w) candidates[w] &= starts[w];
+      }
+      for (int w = 0; w < kWords + 2 && 64 * w <= last_x; ++w)
+        for (uint64_t bits = candidates[w]; bits; bits &= bits - 1) {
+          const int x = 64 * w + __builtin_ctzll(bits);
+          if (x > last_x) break;
+          const long here = scored(rule, x, y, f);
+          if (here >= score || !free_at(f, x, y)) continue;
+          at_x = x, at_y = y, score = here, found = true;
         }
-    return false;
+    }
+    return found;
   }
+  long scored(Placement rule, int x, int y, const Footprint& f) const {
+    constexpr long kRow = 1000;  // more than a sheet's columns
+    switch (rule) {
+      case Placement::TopLeft: return y * kRow + x;
+      case Placement::LeftTop: return x * kRow + y;
+      case Placement::LowestBottom: return (y + f.height) * kRow + x;
+      case Placement::SmallestBox: break;
+    }
+    if (empty()) return static_cast<long>(f.width) * f.height * kRow + y + x;
+    const long w = std::max(x1, x + f.width) - std::min(x0, x), h = std::max(y1, y + f.height) - std::min(y0, y);
+    return w * h * kRow + y + x;
+  }
+  bool empty() const { return x1 <= x0; }
   void take(const Footprint& f, int x, int y) {
-    for (size_t r = 0; r < f.rows.size(); ++r) rows[y + r] |= f.rows[r] << x;
+    for (int r : f.order)
+      for (int w = f.first_word[r] + (x >> 6); w <= f.last_word[r] + (x >> 6) + 1 && w < kWords + 2; ++w)
+        rows[y + r][w] |= shifted(f, r, x, w);
+    paper += f.paper;
+    if (empty()) x0 = x, y0 = y, x1 = x + f.width, y1 = y + f.height;
+    x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x + f.width), y1 = std::max(y1, y + f.height);
   }
 };
 
+// The turns a piece is tried at: its own (its smallest box) and each
+// quarter turn of it, then those laying its longest outer edges along the
+// sheet's edges.
+std::vector<double> turns_of(const Piece& piece, size_t edges) {
+  std::vector<double> angles;
+  auto add = [&](double a) {
+    for (int quarter = 0; quarter < 4; ++quarter) {
+      const double turn = std::remainder(a + quarter * 0.5 * kPi, 2 * kPi);
+      bool known = false;
+      for (double b : angles) known = known || std::abs(std::remainder(turn - b, 2 * kPi)) < deg2rad(1.0);
+      if (!known) angles.push_back(turn);
+    }
+  };
+  add(0.0);
+  const Polygon2 hull = convex_hull(points_of(piece));
+  std::vector<Vec2> sides;
+  for (size_t i = 0; i < hull.size(); ++i) sides.push_back(hull[(i + 1) % hull.size()] - hull[i]);
+  std::sort(sides.begin(), sides.end(), [](const Vec2& a, const Vec2& b) { return a.norm() > b.norm(); });
+  for (size_t i = 0; i < sides.size() && i < edges; ++i) add(-std::atan2(sides[i].y(), sides[i].x()));
+  return angles;
+}
+
+struct Turned {
+  Piece piece;
+  Footprint print;
+};
+
+// The pieces in `order` onto sheets: each onto the first sheet it fits, at
+// the turn and place `rule` puts first; given up (with more sheets than
+// `most_sheets`) when it would take more.
+std::vector<SheetGrid> place(const std::vector<std::vector<Turned>>& turned, const std::vector<size_t>& order,
+                             Placement rule, const Vec2& area, int pad, size_t most_sheets,
+                             std::vector<std::array<int, 4>>& where) {
+  std::vector<SheetGrid> grids;
+  where.assign(turned.size(), {-1, -1, 0, 0});  // sheet, turn, x, y
+  for (size_t index : order) {
+    const std::vector<Turned>& turns = turned[index];
+    for (size_t sheet = 0; sheet <= grids.size(); ++sheet) {
+      if (sheet == grids.size()) {
+        if (grids.size() == most_sheets) return grids;  // no better than one found already
+        grids.emplace_back(area, pad);
+      }
+      int best = -1, best_x = 0, best_y = 0;
+      long score = std::numeric_limits<long>::max();
+      for (size_t k = 0; k < turns.size(); ++k)
+        if (grids[sheet].find(turns[k].print, rule, best_x, best_y, score)) best = static_cast<int>(k);
+      if (best < 0) {
+        if (grids[sheet].paper == 0.0)
+          throw Error("blueprint: piece " + std::to_string(turns.front().piece.part) + " does not fit an empty sheet");
+        continue;
+      }
+      grids[sheet].take(turns[best].print, best_x, best_y);
+      where[index] = {static_cast<int>(sheet), best, best_x, best_y};
+      break;
+    }
+  }
+  return grids;
+}
+
 }  // namespace
 
-std::vector<BlueprintPage> pack(std::vector<Piece> pieces, const Eigen::AlignedBox2d& area, double gap) {
+std::vector<BlueprintPage> pack(const std::vector<Piece>& pieces, const Eigen::AlignedBox2d& area, double gap) {
   const double reach = 0.5 * gap + 0.5 * std::sqrt(2.0) * kCellMm;
   const int pad = static_cast<int>(std::ceil(reach / kCellMm)) + 1;
   if (std::ceil(area.sizes().x() / kCellMm) + 2 * pad + 1 > kMaxCells)
     throw Error("blueprint: the paper is too wide to pack");
-  std::stable_sort(pieces.begin(), pieces.end(),
-                   [](const Piece& a, const Piece& b) { return a.bounds.volume() > b.bounds.volume() + 1e-9; });
-  std::vector<BlueprintPage> pages;
-  std::vector<SheetGrid> grids;
-  for (const Piece& piece : pieces) {
-    // The piece as oriented (its smallest box), and turned by each further quarter.
-    std::vector<Piece> turns{piece};
-    for (int k = 1; k < 4; ++k) {
-      Piece turned = turns.back();
-      transform(turned, rotation(0.5 * kPi));
-      settle(turned);
-      turns.push_back(turned);
+  // Every piece at every turn that fits a sheet.
+  std::vector<std::vector<Turned>> turned(pieces.size());
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    for (double angle : turns_of(pieces[i], 3)) {
+      Piece turn = pieces[i];
+      transform(turn, rotation(angle));
+      settle(turn);
+      const Vec2 size = turn.bounds.sizes();
+      if (size.x() > area.sizes().x() - 1e-7 || size.y() > area.sizes().y() - 1e-7) continue;
+      Footprint print = footprint(turn, reach, pad);
+      turned[i].push_back({std::move(turn), std::move(print)});
     }
-    std::vector<Footprint> prints;
-    for (const Piece& t : turns) prints.push_back(footprint(t, reach, pad));
-    bool placed = false;
-    for (size_t page = 0; page <= grids.size() && !placed; ++page) {
-      if (page == grids.size()) {
-        grids.emplace_back(area.sizes(), pad);
-        pages.emplace_back();
+    if (turned[i].empty())
+      throw Error("blueprint: piece " + std::to_string(pieces[i].part) + " does not fit an empty sheet");
+  }
+
+  // Greedy packings, each from one order (largest first, by three measures
+  // of large) and one rule of placement: the one on the fewest sheets wins,
+  // then the one whose last sheet holds least (the others fuller).
+  auto by = [&](auto measure) {
+    std::vector<size_t> order(pieces.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return measure(a) > measure(b) + 1e-9; });
+    return order;
+  };
+  const std::vector<std::vector<size_t>> orders{by([&](size_t i) { return turned[i].front().print.paper; }),
+                                                by([&](size_t i) { return pieces[i].bounds.volume(); }),
+                                                by([&](size_t i) { return pieces[i].bounds.sizes().maxCoeff(); })};
+  std::vector<SheetGrid> best;
+  std::vector<std::array<int, 4>> best_where;
+  for (Placement rule : {Placement::TopLeft, Placement::LeftTop, Placement::LowestBottom, Placement::SmallestBox})
+    for (const std::vector<size_t>& order : orders) {
+      std::vector<std::array<int, 4>> where;
+      std::vector<SheetGrid> grids =
+          place(turned, order, rule, area.sizes(), pad, best.empty() ? pieces.size() : best.size(), where);
+      if (std::any_of(where.begin(), where.end(), [](const std::array<int, 4>& w) { return w[0] < 0; })) continue;
+      if (best.empty() || grids.size() < best.size() ||
+          (grids.size() == best.size() && grids.back().paper < best.back().paper - 1e-6)) {
+        best = std::move(grids);
+        best_where = std::move(where);
       }
-      int best = -1, best_x = 0, best_y = 0;
-      for (size_t k = 0; k < turns.size(); ++k) {
-        int x = 0, y = 0;
-        if (!grids[page].find(prints[k], x, y)) continue;
-        if (best < 0 || std::make_pair(y, x) < std::make_pair(best_y, best_x)) best = static_cast<int>(k), best_x = x, best_y = y;
-      }
-      if (best < 0) {
-        if (page + 1 == grids.size() && pages[page].pieces.empty())
-          throw Error("blueprint: piece " + std::to_string(piece.part) + " does not fit an empty sheet");
-        continue;
-      }
-      grids[page].take(prints[best], best_x, best_y);
-      Piece fitted = turns[best];
-      const Vec2 at = area.min() + kCellMm * Vec2(best_x, best_y) - fitted.bounds.min();
-      transform(fitted, translation(at));
-      fitted.bounds = Eigen::AlignedBox2d(fitted.bounds.min() + at, fitted.bounds.max() + at);
-      pages[page].pieces.push_back(fitted);
-      placed = true;
     }
+
+  std::vector<BlueprintPage> pages(best.size());
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const auto [sheet, turn, x, y] = best_where[i];
+    Piece fitted = turned[i][turn].piece;
+    const Vec2 at = area.min() + kCellMm * Vec2(x, y) - fitted.bounds.min();
+    transform(fitted, translation(at));
+    fitted.bounds = Eigen::AlignedBox2d(fitted.bounds.min() + at, fitted.bounds.max() + at);
+    pages[sheet].pieces.push_back(fitted);
   }
   for (BlueprintPage& page : pages)
     std::sort(page.pieces.begin(), page.pieces.end(), [](const Piece& a, const Piece& b) { return a.part < b.part; });

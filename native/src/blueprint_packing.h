@@ -9,8 +9,9 @@
 namespace popup::blueprint_detail {
 
 // The pieces (each settled: its box corner at the origin) onto as few sheets
-// as it can, inside `area` (sheet mm), at least `gap` mm apart; each sheet's
-// pieces in part order. Throws popup::Error when a piece fits no empty sheet.
-std::vector<BlueprintPage> pack(std::vector<Piece> pieces, const Eigen::AlignedBox2d& area, double gap);
+// as it can, inside `area` (sheet mm), at least `gap` mm apart, turned as
+// suits; each sheet's pieces in part order. Throws popup::Error when a piece
+// fits no empty sheet.
+std::vector<BlueprintPage> pack(const std::vector<Piece>& pieces, const Eigen::AlignedBox2d& area, double gap);
 
 }  // namespace popup::blueprint_detail

@@ -301,13 +301,13 @@ std::vector<std::string> PieceMaker::craft_problems(const Piece& piece) const {
 }
 
 void PieceMaker::orient(Piece& piece, double width, double height) const {
-  const std::vector<Vec2> points = points_of(piece);
+  const Polygon2 hull = convex_hull(points_of(piece));  // its box is the piece's
   double best_area = 1e300, best_angle = 0.0;
   bool fits = false;
   auto consider = [&](double a) {
     const Affine2 r = rotation(a);
     std::vector<Vec2> turned;
-    for (const Vec2& v : points) turned.push_back(r(v));
+    for (const Vec2& v : hull) turned.push_back(r(v));
     const Vec2 size = box_of(turned).sizes();
     const double w = std::max(size.x(), caption_width(piece)), h = size.y() + kCaptionMm + 1.5;
     const bool ok = w <= width - 1e-6 && h <= height - 1e-6;  // with room for rounding
@@ -318,15 +318,14 @@ void PieceMaker::orient(Piece& piece, double width, double height) const {
       best_angle = a;
     }
   };
-  // The best box has a side along some direction between two points of the piece.
-  for (size_t i = 0; i < points.size(); ++i)
-    for (size_t k = i + 1; k < points.size(); ++k) {
-      const Vec2 d = points[k] - points[i];
-      if (d.norm() < 1.0) continue;
-      const double a = -std::atan2(d.y(), d.x());
-      consider(a);
-      consider(a + 0.5 * kPi);
-    }
+  // The smallest box has a side along a side of the convex hull.
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const Vec2 d = hull[(i + 1) % hull.size()] - hull[i];
+    if (d.norm() < 1.0) continue;
+    const double a = -std::atan2(d.y(), d.x());
+    consider(a);
+    consider(a + 0.5 * kPi);
+  }
   consider(0.0);
   consider(0.5 * kPi);
   transform(piece, rotation(best_angle));
