@@ -28,15 +28,20 @@ using Row = std::array<uint64_t, kWords + 2>;  // two spare words: a row shifted
 bool marked(const Row& row, int x) { return (row[x >> 6] >> (x & 63)) & 1u; }
 void mark(Row& row, int x) { row[x >> 6] |= uint64_t{1} << (x & 63); }
 
+constexpr int kRunRows = 6;
+struct RunRow {
+  int row = 0, start = 0, length = 0;
+};
+
 struct Footprint {
   Vec2 size = Vec2::Zero();   // the piece's box, mm
   int width = 0, height = 0;  // the same in whole cells
   std::vector<Row> rows;      // height + 2 pad rows, width + 2 pad columns, box corner at (pad, pad)
   std::vector<int> first_word, last_word;  // each row's words that hold marks (last < first: none)
   std::vector<int> order;     // the rows with marks, most marked first: they meet others' soonest
-  // The rows with the longest runs of marks, and where those start and how
-  // long they are: a place is only tried where the sheet is free for them.
-  std::array<int, 2> run_row{}, run_start{}, run_length{};
+  // The longest runs of marks in bands of its rows: a place is only tried
+  // where the sheet is free under them.
+  std::array<RunRow, kRunRows> runs{};
   double paper = 0.0;         // mm^2 of paper
 };
 
@@ -98,22 +103,33 @@ Footprint footprint(const Piece& piece, double reach, int pad) {
       f.last_word[y] = w;
       counts[y] += __builtin_popcountll(f.rows[y][w]);
     }
+  // The rows in an order that meets another piece's marks soonest: the
+  // most marked, then spread over the footprint (halves, quarters, ...).
+  std::vector<int> marked_rows;
   for (int y = 0; y < rows; ++y)
-    if (counts[y] > 0) f.order.push_back(y);
-  std::stable_sort(f.order.begin(), f.order.end(), [&](int a, int b) { return counts[a] > counts[b]; });
-  std::vector<std::array<int, 3>> runs;  // length, row, start: each row's longest
-  for (int y = 0; y < rows; ++y) {
-    std::array<int, 3> longest{0, y, 0};
-    for (int x = 0, start = 0; x <= columns; ++x) {
-      if (x < columns && marked(f.rows[y], x)) continue;
-      if (x - start > longest[0]) longest = {x - start, y, start};
-      start = x + 1;
-    }
-    runs.push_back(longest);
+    if (counts[y] > 0) marked_rows.push_back(y);
+  if (marked_rows.empty()) return f;
+  const size_t densest = static_cast<size_t>(
+      std::max_element(marked_rows.begin(), marked_rows.end(), [&](int a, int b) { return counts[a] < counts[b]; }) -
+      marked_rows.begin());
+  std::vector<bool> listed(marked_rows.size(), false);
+  listed[densest] = true;
+  f.order.push_back(marked_rows[densest]);
+  size_t step = 1;
+  while (step < marked_rows.size()) step *= 2;
+  for (; step >= 1; step /= 2)
+    for (size_t i = 0; i < marked_rows.size(); i += step)
+      if (!listed[i]) listed[i] = true, f.order.push_back(marked_rows[i]);
+  // The longest run of marks in each band of rows.
+  for (int band = 0; band < kRunRows; ++band) {
+    RunRow& best = f.runs[band];
+    for (int y = band * rows / kRunRows; y < (band + 1) * rows / kRunRows; ++y)
+      for (int x = 0, start = 0; x <= columns; ++x) {
+        if (x < columns && marked(f.rows[y], x)) continue;
+        if (x - start > best.length) best = {y, start, x - start};
+        start = x + 1;
+      }
   }
-  std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a[0] > b[0]; });
-  for (size_t k = 0; k < 2 && k < runs.size(); ++k)
-    f.run_length[k] = runs[k][0], f.run_row[k] = runs[k][1], f.run_start[k] = runs[k][2];
   return f;
 }
 
@@ -177,11 +193,11 @@ struct SheetGrid {
     for (int y = 0; y * kCellMm + f.size.y() <= size.y() - 1e-7; ++y) {
       Row candidates;  // bit x: the footprint's longest runs of marks lie on free cells at x
       candidates.fill(~uint64_t{0});
-      for (int k = 0; k < 2; ++k) {
-        if (f.run_length[k] == 0) continue;
+      for (const RunRow& run : f.runs) {
+        if (run.length == 0) continue;
         Row open;
-        for (int w = 0; w < kWords + 2; ++w) open[w] = ~rows[y + f.run_row[k]][w];
-        const Row starts = shifted_down(runs_of(open, f.run_length[k]), f.run_start[k]);
+        for (int w = 0; w < kWords + 2; ++w) open[w] = ~rows[y + run.row][w];
+        const Row starts = shifted_down(runs_of(open, run.length), run.start);
         for (int w = 0; w < kWords + 2; ++w) candidates[w] &= starts[w];
       }
       for (int w = 0; w < kWords + 2 && 64 * w <= last_x; ++w)
