@@ -11,6 +11,7 @@ namespace popup::blueprint_detail {
 
 namespace {
 
+constexpr double kTouchMm = 0.05;  // an outline this near itself touches: the knife cannot pass between
 constexpr int kSingle = -1;  // build_piece: front only (the ground)
 constexpr int kApart = -2;   // build_piece: front and reverse side by side, apart
 constexpr int kDuplex = -3;  // build_piece: one layer, its reverse on the sheet's other side
@@ -51,45 +52,78 @@ void add_slit(Piece& piece, const Segment& flat, int slide_patch, double needed,
   }
 }
 
-// The narrowest the paper of a polygon gets between two edges that face
-// each other (not at a corner, where two edges meet).
-double narrowest_strip(const Polygon2& polygon) {
+// The narrowest place of a polygon between two edges that face each other
+// (not at a corner, where two edges meet): across paper, a strip; across
+// the air between two parts of the outline, a notch.
+struct Narrowest {
+  double strip = 1e300, notch = 1e300;
+  Vec2 strip_at = Vec2::Zero(), notch_at = Vec2::Zero();  // midway across
+};
+
+Narrowest narrowest_places(const Polygon2& polygon) {
   const size_t n = polygon.size();
-  double narrowest = 1e300;
+  Narrowest out;
+  auto across = [&](const Vec2& p, const Vec2& a, const Vec2& b) {
+    const Vec2 e = b - a;
+    const Vec2 foot = a + std::clamp((p - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0) * e;
+    const double width = (foot - p).norm();
+    const Vec2 middle = 0.5 * (p + foot);
+    if (contains(polygon, middle)) {
+      if (width < out.strip) out.strip = width, out.strip_at = middle;
+    } else if (width < out.notch) {
+      out.notch = width, out.notch_at = middle;
+    }
+  };
   for (size_t i = 0; i < n; ++i)
     for (size_t k = i + 2; k < n; ++k) {
       if (i == 0 && k == n - 1) continue;  // neighbours across the closing vertex
       const Vec2 &a = polygon[i], &b = polygon[(i + 1) % n], &c = polygon[k], &d = polygon[(k + 1) % n];
       if ((b - a).normalized().dot((d - c).normalized()) > -0.9) continue;  // not facing each other
-      narrowest = std::min({narrowest, distance_to_segment(a, c, d), distance_to_segment(b, c, d),
-                            distance_to_segment(c, a, b), distance_to_segment(d, a, b)});
+      across(a, c, d), across(b, c, d), across(c, a, b), across(d, a, b);
     }
   // A convex polygon's width (two sides nearly parallel or a vertex over a side).
   for (size_t i = 0; i < n; ++i) {
     const Line2 side{polygon[i], (polygon[(i + 1) % n] - polygon[i]).normalized()};
     double reach = 0.0;
+    Vec2 far = polygon[i];
     bool convex_side = true;
     for (const Vec2& v : polygon) {
       const double d = side.signed_distance(v);
       convex_side = convex_side && d > -1e-6;
-      reach = std::max(reach, d);
+      if (d > reach) reach = d, far = v;
     }
-    if (convex_side) narrowest = std::min(narrowest, reach);
+    if (convex_side && reach < out.strip) out.strip = reach, out.strip_at = far - 0.5 * reach * side.normal();
   }
-  return narrowest;
+  return out;
 }
 
-bool touches_itself(const Polygon2& loop, Vec2& at) {
+// Where the loop comes back onto itself: a vertex on an edge that is not its
+// own and not just round a corner from it (a refined outline's round corners
+// leave edges of a few hundredths of a millimetre: their ends are near each
+// other along the outline, not a touch). Points on `fold_lines` do not count:
+// there the two faces meet, as they do along the fold, once folded.
+bool touches_itself(const Polygon2& loop, const std::vector<Line2>& fold_lines, Vec2& at) {
+  constexpr double kAlongMm = 1.0;  // nearer than this along the outline: the same place
   const size_t n = loop.size();
+  std::vector<double> along(n + 1, 0.0);  // outline length from vertex 0
+  for (size_t i = 0; i < n; ++i) along[i + 1] = along[i] + (loop[(i + 1) % n] - loop[i]).norm();
+  auto apart = [&](size_t i, size_t k) {
+    const double d = std::abs(along[i] - along[k]);
+    return std::min(d, along[n] - d);
+  };
   at = loop.empty() ? Vec2::Zero() : loop.front();
-  for (size_t i = 0; i < n; ++i)
+  for (size_t i = 0; i < n; ++i) {
+    bool on_fold = false;
+    for (const Line2& line : fold_lines) on_fold = on_fold || std::abs(line.signed_distance(loop[i])) < kTouchMm;
+    if (on_fold) continue;
     for (size_t k = 0; k < n; ++k) {
       if (k == i || (k + 1) % n == i) continue;  // the vertex's own edges
-      if (distance_to_segment(loop[i], loop[k], loop[(k + 1) % n]) < 0.05) {
-        at = loop[i];
-        return true;
-      }
+      if (distance_to_segment(loop[i], loop[k], loop[(k + 1) % n]) >= kTouchMm) continue;
+      if (apart(i, k) < kAlongMm || apart(i, (k + 1) % n) < kAlongMm) continue;
+      at = loop[i];
+      return true;
     }
+  }
   return false;
 }
 
@@ -280,17 +314,31 @@ Piece PieceMaker::build_piece(int patch, int fold_edge) const {
 std::vector<std::string> PieceMaker::craft_problems(const Piece& piece) const {
   const CraftLimits& craft = options.craft;
   std::vector<std::string> out;
-  const double narrowest = narrowest_strip(m.patches[piece.patch].polygon);
-  if (narrowest < craft.min_strip_mm)
-    out.push_back("piece " + std::to_string(piece.part) + " (" + piece.name + ") is " + fmt(narrowest) +
-                  " mm wide at its narrowest, under the " + fmt(craft.min_strip_mm, 0) + " mm a knife cuts cleanly");
+  // Short of a limit by less than a tenth of a millimetre is at it: no
+  // knife or ruler holds finer (and round corners are drawn that coarsely).
+  constexpr double kReadMm = 0.1;
+  const Narrowest narrowest = narrowest_places(m.patches[piece.patch].polygon);
+  const std::string name = "piece " + std::to_string(piece.part) + " (" + piece.name + ")";
+  auto on_sheet = [&](const Vec2& flat) {
+    const Vec2 at = piece.faces.front().from_flat(flat);
+    return " near (" + fmt(at.x()) + ", " + fmt(at.y()) + ") mm on its sheet";
+  };
+  if (narrowest.strip < craft.min_strip_mm - kReadMm)
+    out.push_back(name + " is " + fmt(narrowest.strip) + " mm wide" + on_sheet(narrowest.strip_at) + ", under the " +
+                  fmt(craft.min_strip_mm, 0) + " mm a knife cuts cleanly");
+  if (narrowest.notch < craft.min_notch_mm - kReadMm)
+    out.push_back(name + " has a notch " + fmt(narrowest.notch) + " mm wide" + on_sheet(narrowest.notch_at) +
+                  ", under the " + fmt(craft.min_notch_mm, 0) + " mm a knife turns in");
+  std::vector<Line2> folds;
+  for (const FoldLine& f : piece.folds)
+    if (f.kind == FoldKind::Mountain) folds.push_back({f.line.a, (f.line.b - f.line.a).normalized()});
   for (size_t i = 0; i < piece.cut.size(); ++i) {
     const Polygon2& loop = piece.cut[i];
     const double area = std::abs(signed_area(loop));
     Vec2 at = Vec2::Zero();
-    if (touches_itself(loop, at) || area < 0.5)  // a sliver loop: two cuts along one line
-      out.push_back("the cut outline of piece " + std::to_string(piece.part) + " (" + piece.name +
-                    ") touches itself near (" + fmt(at.x()) + ", " + fmt(at.y()) + ") mm on its sheet");
+    if (touches_itself(loop, folds, at) || area < 0.5)  // a sliver loop: two cuts along one line
+      out.push_back("the cut outline of " + name + " touches itself near (" + fmt(at.x()) + ", " + fmt(at.y()) +
+                    ") mm on its sheet");
     for (size_t k = 0; k < piece.cut.size() && area >= 0.5; ++k) {
       if (k != i && contains(piece.cut[k], loop.front()) && area < craft.min_hole_mm2)
         out.push_back("piece " + std::to_string(piece.part) + " has a hole of " + fmt(area) + " mm^2, under the " +
@@ -357,11 +405,14 @@ std::vector<Piece> PieceMaker::make_pieces(int patch, double width, double heigh
     return {piece};
   }
   // The fold edge: a free edge with the whole patch on one side of it, so
-  // the mirrored reverse lies clear; the most compact valid piece wins.
+  // the mirrored reverse lies clear; the most compact valid piece wins, of
+  // those whose line holds no other vertex of the patch if there are any
+  // (mirrored, that vertex would meet itself: the outline would touch itself).
   const std::vector<Segment> busy = busy_segments(patch);
   const size_t n = p.polygon.size();
   Piece best;
   double best_area = 1e300;
+  bool best_clean = false;
   for (size_t i = 0; i < n; ++i) {
     const Segment e{p.polygon[i], p.polygon[(i + 1) % n]};
     if (e.length() < 2.0 || side_of(p.polygon, e.a, e.b) == 0) continue;
@@ -371,6 +422,11 @@ std::vector<Piece> PieceMaker::make_pieces(int patch, double width, double heigh
       free = free && !collinear_overlap(e, s.a, s.b, t0, t1);
     }
     if (!free) continue;
+    const Line2 line{e.a, (e.b - e.a).normalized()};
+    bool clean = true;
+    for (size_t k = 0; k < n; ++k)
+      clean = clean && (k == i || k == (i + 1) % n || std::abs(line.signed_distance(p.polygon[k])) > kTouchMm);
+    if (best_clean && !clean) continue;
     Piece piece = build_piece(patch, static_cast<int>(i));
     if (self_overlaps(piece)) continue;
     cut_outline(piece);
@@ -380,9 +436,10 @@ std::vector<Piece> PieceMaker::make_pieces(int patch, double width, double heigh
       continue;
     }
     const double area = piece.bounds.volume() - 1e-3 * e.length();
-    if (area < best_area) {
+    if ((clean && !best_clean) || area < best_area) {
       best_area = area;
       best = piece;
+      best_clean = clean;
     }
   }
   if (!best.faces.empty()) return {best};
