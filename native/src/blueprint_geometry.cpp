@@ -151,8 +151,15 @@ double caption_width(const Piece& piece) { return kCaptionCharMm * static_cast<d
 void settle(Piece& piece) {
   Eigen::AlignedBox2d box = box_of(points_of(piece));
   transform(piece, translation(Vec2(-box.min().x(), -box.min().y() + kCaptionMm + 1.5)));
-  piece.caption_at = Vec2(0.0, kCaptionMm);
-  box = box_of(points_of(piece));
+  // Over the piece's topmost point (a turned piece leaves its box's corner
+  // empty), inside the box where the caption is not wider than it.
+  const std::vector<Vec2> points = points_of(piece);
+  const Vec2 top = *std::min_element(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
+    return a.y() < b.y() - 1e-9 || (a.y() < b.y() + 1e-9 && a.x() < b.x());
+  });
+  box = box_of(points);
+  const double room = std::max(0.0, box.max().x() - caption_width(piece));
+  piece.caption_at = Vec2(std::clamp(top.x() - 0.5 * caption_width(piece), 0.0, room), kCaptionMm);
   piece.bounds = Eigen::AlignedBox2d(Vec2::Zero(), Vec2(std::max(box.max().x(), caption_width(piece)), box.max().y()));
 }
 

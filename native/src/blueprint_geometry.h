@@ -47,7 +47,8 @@ void transform(Piece& piece, const Affine2& f);
 
 std::string caption(const Piece& piece);
 double caption_width(const Piece& piece);
-// Moves the piece's box corner to the origin, with its caption above it, and sets its bounds.
+// Moves the piece's box corner to the origin, with its caption above its
+// topmost point, and sets its bounds (the caption's too).
 void settle(Piece& piece);
 
 }  // namespace popup::blueprint_detail
