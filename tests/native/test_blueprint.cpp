@@ -27,7 +27,8 @@ struct Case {
 // too big to fold in one, one whose ground is a 2 mm sliver with no room for
 // the pull-tab's tab, a refined one (non-convex patches, one holding a
 // slide's slit), and the bench pairs as `popup-book solve` makes them with
-// its defaults (stored without their derived geometry).
+// its defaults (stored without their derived geometry; made again by
+// scripts/solve_fixtures.py).
 constexpr const char* kSolved[] = {"solved_car_robot",      "solved_balloon_rocket", "solved_egg_chick",
                                    "solved_caterpillar_butterfly", "solved_disk_triangle", "solved_square_disk",
                                    "solved_square_triangle"};

@@ -3,6 +3,7 @@ from what is printed (the SVG's paths and texts, the PDF's text), not from
 the layout: no glue over a slit, no text under 2 mm, tabs that name the piece
 they go onto, steps numbered in the order they are done; and a design that
 swings below its page is built free-standing."""
+import math
 import re
 import subprocess
 import xml.etree.ElementTree as ET
@@ -10,7 +11,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from conftest import ROOT, UNDER_PAGE, run_cli
+from conftest import BROKEN, ROOT, UNDER_PAGE, run_cli
 
 SVG = "{http://www.w3.org/2000/svg}"
 INKSCAPE = "{http://www.inkscape.org/namespaces/inkscape}"
@@ -122,3 +123,47 @@ def test_a_design_below_its_page_is_built_free_standing(cli, native, tmp_path):
     assert result["free_standing"] is True
     assert "This pop-up stands free" in result["steps"][0]
     assert not any("onto the book page (" in s for s in result["steps"])
+
+
+SOLVED = sorted(BROKEN.glob("solved_*.json"))
+
+
+def paper_of_sheets(svg, step=0.1):
+    """Per sheet, the paper inside its closed cut outlines (mm^2), by scan
+    lines `step` mm apart and the even-odd rule over every outline of the
+    sheet: a hole cut out of a piece (even one whose outline touches the
+    piece's, drawn as one loop) is no paper."""
+    root = ET.parse(svg).getroot()
+    layers = {g.get("id"): g for g in root.findall(f"{SVG}g") if g.get(f"{INKSCAPE}groupmode") == "layer"}
+    out = []
+    for sheet in layers["cut"].findall(f"{SVG}g"):
+        loops = [points(p.get("d")) for p in sheet.iter(f"{SVG}path") if p.get("d").endswith("Z")]
+        loops = [loop for loop in loops if loop[:, 1].max() < FOOTER_TOP]  # the legend's boxes below
+        a = np.concatenate(loops)
+        b = np.concatenate([np.roll(loop, -1, axis=0) for loop in loops])
+        paper = 0.0
+        for y in np.arange(a[:, 1].min() + 0.5 * step, a[:, 1].max(), step):
+            crossing = (a[:, 1] > y) != (b[:, 1] > y)
+            x = a[crossing, 0] + (y - a[crossing, 1]) * (b[crossing, 0] - a[crossing, 0]) / (b[crossing, 1] - a[crossing, 1])
+            x.sort()
+            paper += step * float(np.sum(x[1::2] - x[0::2]))
+        out.append(paper)
+    return out
+
+
+@pytest.mark.parametrize("design", SOLVED, ids=lambda p: p.stem)
+def test_solved_designs_pack_onto_few_sheets(cli, tmp_path, design):
+    """Measured on the SVG: the paper over the sheets' printable area is what
+    the command reports, and the pieces take at most two sheets more than
+    their paper would at 90% fill (one piece alone on a sheet, or a packing
+    that leaves half of each sheet empty, breaks it)."""
+    svg = tmp_path / "b.svg"
+    done = run_cli(cli, "blueprint", design, "-o", tmp_path / "b.pdf", "--svg", svg)
+    assert done.returncode == 0, done.stderr
+    said = re.search(r"on (\d+) a4 sheets.*, (\d+)% of the sheets' printable area is paper", done.stdout)
+    paper = paper_of_sheets(svg)
+    printable = (210 - 2 * 10) * (297 - 2 * 10 - 12)  # A4 inside the margins, above the footer
+    assert len(paper) == int(said.group(1))
+    fill = sum(paper) / (len(paper) * printable)
+    assert abs(100 * fill - int(said.group(2))) <= 1.0
+    assert len(paper) <= math.ceil(sum(paper) / (0.9 * printable)) + 2, [round(p / printable, 2) for p in paper]
