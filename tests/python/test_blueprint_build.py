@@ -167,3 +167,19 @@ def test_solved_designs_pack_onto_few_sheets(cli, tmp_path, design):
     fill = sum(paper) / (len(paper) * printable)
     assert abs(100 * fill - int(said.group(2))) <= 1.0
     assert len(paper) <= math.ceil(sum(paper) / (0.9 * printable)) + 2, [round(p / printable, 2) for p in paper]
+
+
+def test_craft_warnings_name_real_shortfalls(cli, tmp_path):
+    """On the stored solved designs: a strip or notch is reported only when it
+    falls short of the 4 mm limit by more than a tenth of a millimetre (no
+    "3.9 mm" for 3.94), notches apart from strips, each with where it is."""
+    reported = []
+    for design in SOLVED:
+        done = run_cli(cli, "blueprint", design, "-o", tmp_path / f"{design.stem}.pdf")
+        assert done.returncode == 0, done.stderr
+        reported += [line for line in done.stderr.splitlines() if line.startswith("warning:")]
+    sizes = [(kind, float(width)) for kind, width in
+             re.findall(r"(is|has a notch) (\d+\.\d) mm wide near \(\d+\.\d, \d+\.\d\) mm on its sheet", "\n".join(reported))]
+    assert len(sizes) == sum(1 for line in reported if " mm wide" in line)  # every one says where
+    assert {kind for kind, _ in sizes} == {"is", "has a notch"}
+    assert all(width <= 3.9 for _, width in sizes), sorted(sizes, key=lambda s: -s[1])[:3]  # 3.89 prints 3.9
