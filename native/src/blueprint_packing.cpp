@@ -29,7 +29,7 @@ bool marked(const Row& row, int x) { return (row[x >> 6] >> (x & 63)) & 1u; }
 void mark(Row& row, int x) { row[x >> 6] |= uint64_t{1} << (x & 63); }
 
 constexpr int kRunRows = 6;
-struct RunRow {
+struct RunRow {  // a run of marked cells in a footprint's row
   int row = 0, start = 0, length = 0;
 };
 
@@ -38,7 +38,7 @@ struct Footprint {
   int width = 0, height = 0;  // the same in whole cells
   std::vector<Row> rows;      // height + 2 pad rows, width + 2 pad columns, box corner at (pad, pad)
   std::vector<int> first_word, last_word;  // each row's words that hold marks (last < first: none)
-  std::vector<int> order;     // the rows with marks, most marked first: they meet others' soonest
+  std::vector<int> order;     // the rows with marks, in the order they are checked (see footprint)
   // The longest runs of marks in bands of its rows: a place is only tried
   // where the sheet is free under them.
   std::array<RunRow, kRunRows> runs{};
