@@ -29,7 +29,7 @@ TEST(GeneticOperators, ATournamentIsWonByTheBetterOfTwoDrawn) {
   std::vector<int> wins(n, 0);
   for (int t = 0; t < trials; ++t) ++wins[tournament(n, rng, [](size_t a, size_t b) { return a < b; })];
   for (size_t i = 0; i < n; ++i) {
-    const double expected = (2.0 * (n - i) - 1.0) / (n * n);
+    const double expected = (2.0 * static_cast<double>(n - i) - 1.0) / static_cast<double>(n * n);
     EXPECT_NEAR(wins[i] / static_cast<double>(trials), expected, 0.004) << "member " << i;
   }
 }

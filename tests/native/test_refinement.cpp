@@ -198,7 +198,9 @@ TEST(Refinement, KeepsTheGlueOfEveryGluedPatch) {
     EXPECT_GE(glue + 1e-6, std::min(options.min_glue_mm2, overlap_before)) << "patch " << p.id;
     // And little more: the extended patches lie outside both pictures, so
     // each keeps its glue and nothing else (it had 262-438 mm^2 of overlap).
-    if (p.role == PatchRole::Extended) EXPECT_LE(area(p.polygon), 2.0 * options.min_glue_mm2) << "patch " << p.id;
+    if (p.role == PatchRole::Extended) {
+      EXPECT_LE(area(p.polygon), 2.0 * options.min_glue_mm2) << "patch " << p.id;
+    }
   }
 }
 
