@@ -170,20 +170,33 @@ Paths offset(const Paths& shape, double mm) {
   return out;
 }
 
+// Half the narrowest strip or notch a knife cuts, and a little over: the
+// round arcs are drawn as short facets, and a width read across facets
+// comes out a little under.
+double knife_radius(double limit_mm) { return 0.5 * limit_mm + 0.15; }
+
+// The shape less every part of it narrower than twice `radius`.
+Paths opened(const Paths& shape, double radius) { return offset(offset(shape, -radius), radius); }
+
+Region to_region(const Paths& paths) {
+  Region region, holes;
+  for (const ClipperLib::Path& path : paths) join(ClipperLib::Orientation(path) ? region : holes, to_polygon(path));
+  region.difference(holes);
+  return region;
+}
+
 // The least glue two pieces need: the part of `allowed` within a growing
-// distance of `seed` (paper the piece keeps), until it covers `least` mm^2.
-// Nothing when all of `allowed` is too little.
-std::optional<Region> glue_near(const Region& seed, const Region& allowed, double least) {
+// distance of `seed` (paper the piece keeps), as wide as a knife cuts,
+// until it covers `least` mm^2. Nothing when all of `allowed` is too little.
+std::optional<Region> glue_near(const Region& seed, const Region& allowed, double least, const CraftLimits& craft) {
   const Paths from = to_paths(to_polygons(seed)), within = to_paths(to_polygons(allowed));
   for (double reach = 1.0; reach <= 64.0; reach *= 2.0) {
-    const Paths glue = boolean(ClipperLib::ctIntersection, offset(from, reach), within);
+    const Paths glue =
+        opened(boolean(ClipperLib::ctIntersection, offset(from, reach), within), knife_radius(craft.min_strip_mm));
     double area = 0.0;
     for (const ClipperLib::Path& path : glue) area += ClipperLib::Area(path) / (kScale * kScale);
     if (area < least) continue;
-    Region region, holes;
-    for (const ClipperLib::Path& path : glue) join(ClipperLib::Orientation(path) ? region : holes, to_polygon(path));
-    region.difference(holes);
-    return region;
+    return to_region(glue);
   }
   return std::nullopt;
 }
@@ -194,13 +207,16 @@ std::optional<Region> glue_near(const Region& seed, const Region& allowed, doubl
 // boundaries, counter-clockwise.
 std::vector<Polygon2> cuttable(const Region& wanted, const Region& must_keep, const Polygon2& whole,
                                const CraftLimits& craft) {
-  const Paths patch = to_paths({whole}), keep = to_paths(to_polygons(must_keep));
-  const double strip = 0.5 * craft.min_strip_mm, notch = 0.5 * craft.min_notch_mm;
-  Paths shape = offset(offset(to_paths(to_polygons(wanted)), -strip), strip);
+  const Paths patch = to_paths({whole}), keep = boolean(ClipperLib::ctIntersection, to_paths(to_polygons(must_keep)), patch);
+  const double strip = knife_radius(craft.min_strip_mm), notch = knife_radius(craft.min_notch_mm);
+  Paths shape = opened(to_paths(to_polygons(wanted)), strip);
   shape = offset(offset(boolean(ClipperLib::ctUnion, shape, keep), notch), -notch);
-  // Round corners drift by the arcs' tolerance: what must stay (hinge ends
-  // on the patch's corners) is put back exactly.
-  shape = boolean(ClipperLib::ctIntersection, boolean(ClipperLib::ctUnion, shape, keep), patch);
+  // Filling a notch may reach across one of the patch's own: what the
+  // patch's edge then leaves of it is cut to a knife's width again. Round
+  // corners drift by the arcs' tolerance: what must stay (hinge ends on the
+  // patch's corners) is put back exactly.
+  shape = opened(boolean(ClipperLib::ctIntersection, shape, patch), strip);
+  shape = boolean(ClipperLib::ctUnion, shape, keep);
   std::vector<Polygon2> pieces;
   for (ClipperLib::Path& path : shape) {
     if (!ClipperLib::Orientation(path)) continue;  // a hole: filled
@@ -264,13 +280,23 @@ Polygon2 on_the_patch(Polygon2 outline, const Polygon2& patch) {
   outline = remove_duplicate_vertices(outline, 1e-9);
   // Snapping and rounding can fold a vertex back past its neighbour, by
   // less than a micrometre: a spike of no width, which the outline check
-  // rightly calls a crossing. Plain collinear vertices (hinge ends) stay.
+  // rightly calls a crossing. And where two cut pieces were joined, jogs of
+  // a few hundredths of a millimetre are left that no knife follows, but
+  // that read as a needle of paper. Both go; the patch's corners stay.
+  constexpr double kJogMm = 0.05;
+  auto is_corner = [&](const Vec2& v) {
+    return std::any_of(patch.begin(), patch.end(), [&](const Vec2& c) { return (c - v).norm() < 1e-9; });
+  };
   for (size_t i = 0; outline.size() > 3 && i < outline.size();) {
     const Vec2& before = outline[(i + outline.size() - 1) % outline.size()];
     const Vec2& after = outline[(i + 1) % outline.size()];
     const Vec2 chord = after - before;
     const double t = (outline[i] - before).dot(chord) / std::max(chord.squaredNorm(), 1e-300);
-    if (distance_to_line(outline[i], before, after) < 1e-6 && (t < 0.0 || t > 1.0)) {
+    const double off_line = distance_to_line(outline[i], before, after);
+    const bool spike = off_line < 1e-6 && (t < 0.0 || t > 1.0);
+    const bool jog = off_line < kJogMm && (t < 0.0 || t > 1.0 || (outline[i] - before).norm() < kJogMm ||
+                                           (outline[i] - after).norm() < kJogMm);
+    if (spike || (jog && !is_corner(outline[i]))) {
       outline.erase(outline.begin() + static_cast<long>(i));
       i = i > 0 ? i - 1 : 0;
     } else {
@@ -317,9 +343,19 @@ std::optional<Polygon2> refined_outline(const Patch& patch, const Region& wanted
   std::list<exact::PolygonWithHoles> parts;
   outline.polygons_with_holes(std::back_inserter(parts));
   if (parts.size() != 1) return std::nullopt;
-  const exact::Polygon& boundary = parts.front().outer_boundary();
-  if (CGAL::to_double(whole->area() - boundary.area()) < options.min_gain_mm2) return std::nullopt;
-  return on_the_patch(exact::to_doubles(boundary), patch.polygon);
+  joined = exact::to_doubles(parts.front().outer_boundary());
+  if (pieces.size() > 1) {
+    // A bridge's square ends stick out past the round pieces it joins, as
+    // lips no knife follows: cut to a knife's width once more.
+    const Paths keep = boolean(ClipperLib::ctIntersection, to_paths(to_polygons(must_keep)), to_paths({patch.polygon}));
+    Paths tidy = boolean(ClipperLib::ctUnion, opened(to_paths({joined}), knife_radius(options.craft.min_strip_mm)), keep);
+    if (tidy.size() == 1 && ClipperLib::Orientation(tidy.front())) {
+      ClipperLib::CleanPolygon(tidy.front(), 0.001 * kScale);
+      joined = to_polygon(tidy.front());
+    }
+  }
+  if (std::abs(signed_area(patch.polygon)) - std::abs(signed_area(joined)) < options.min_gain_mm2) return std::nullopt;
+  return on_the_patch(joined, patch.polygon);
 }
 
 // What must still hold once paper is cut: every check the solver's designs
@@ -365,7 +401,10 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   const size_t n = m.patches.size();
 
   // The paper a reader sees inside a picture, per patch, in its flat frame.
-  std::vector<Region> needed(n), wanted(n), must_keep(n);
+  // must_keep: the hinge strips and slit surrounds, kept exactly; all else
+  // a piece wants (what is seen, its glue) is cut to what a knife can
+  // follow, so a sliver of seen paper or glue is dropped, not printed.
+  std::vector<Region> needed(n), wanted(n), must_keep(n), glue_of(n);
   for (int state = 0; state < 2; ++state) {
     const FlatLayout layout = flat_layout(m, state == 0 ? FlatState::Untransformed : FlatState::Transformed);
     const std::vector<Pose> poses = patch_poses(m, static_cast<double>(state));
@@ -381,8 +420,8 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   for (size_t p = 0; p < n; ++p) {
     if (!croppable(m.patches[p])) continue;
     must_keep[p] = kept_anyway(m, m.patches[p], options.craft);
-    must_keep[p].join(needed[p]);
     wanted[p] = must_keep[p];
+    wanted[p].join(needed[p]);
   }
   // Glue: a piece and its host need enough of their overlap to hold. Where
   // both keep paper anyway is the first choice: it adds nothing either
@@ -399,6 +438,7 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     Region glue = overlap;
     glue.intersection(wanted[static_cast<size_t>(piece.id)]);
     glue.intersection(wanted[static_cast<size_t>(host.id)]);
+    glue = to_region(opened(to_paths(to_polygons(glue)), knife_radius(options.craft.min_strip_mm)));
     std::optional<Region> enough;
     if (croppable(piece) && exact::area(glue) < options.min_glue_mm2) {
       Region either = wanted[static_cast<size_t>(piece.id)];
@@ -411,8 +451,8 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
         const std::vector<Polygon2> start = to_polygons(either.is_empty() ? overlap : either);
         if (!start.empty()) join(seed, strip(start.front().front(), start.front().front() + Vec2(0.5, 0.0), 0.5));
       }
-      enough = glue_near(seed, either, options.min_glue_mm2);
-      if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2);
+      enough = glue_near(seed, either, options.min_glue_mm2, options.craft);
+      if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2, options.craft);
       if (enough) glue.join(*enough);
     }
     if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
@@ -426,7 +466,7 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     for (const Patch* p : {&piece, &host})
       if (croppable(*p)) {
         wanted[static_cast<size_t>(p->id)].join(glue);
-        must_keep[static_cast<size_t>(p->id)].join(glue);
+        glue_of[static_cast<size_t>(p->id)].join(glue);
       }
   }
 
@@ -434,15 +474,23 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // slits is undone for that patch.
   Outlines outlines = design.outlines;
   std::map<int, Polygon2> cuts;
-  for (const Patch& patch : m.patches) {
-    if (!croppable(patch)) continue;
+  auto cut_patch = [&](const Patch& patch, bool glue_exactly) {
+    cuts.erase(patch.id);
     Region within;
     join(within, patch.polygon);
-    wanted[static_cast<size_t>(patch.id)].intersection(within);
-    must_keep[static_cast<size_t>(patch.id)].intersection(within);
-    std::optional<Polygon2> outline =
-        refined_outline(patch, wanted[static_cast<size_t>(patch.id)], must_keep[static_cast<size_t>(patch.id)], options);
-    if (!outline) continue;
+    const size_t id = static_cast<size_t>(patch.id);
+    Region keep = must_keep[id];
+    if (glue_exactly) keep.join(glue_of[id]);
+    wanted[id].intersection(within);
+    keep.intersection(within);
+    std::optional<Polygon2> outline = refined_outline(patch, wanted[id], keep, options);
+    if (!outline && !glue_exactly && !glue_of[id].is_empty()) {
+      // Nothing the piece wants is as wide as a knife cuts: its glue alone.
+      keep.join(glue_of[id]);
+      keep.intersection(within);
+      outline = refined_outline(patch, wanted[id], keep, options);
+    }
+    if (!outline) return;
     Mechanism trial = m;
     try {
       apply_outlines(trial, {{patch.id, *outline}});
@@ -450,6 +498,28 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     } catch (const Error& e) {
       report.kept_whole.push_back({patch.id, e.what()});
     }
+  };
+  for (const Patch& patch : m.patches)
+    if (croppable(patch)) cut_patch(patch, false);
+  // Cutting rounds the glue's corners too, and it may no longer hold: that
+  // pair keeps its glue exactly.
+  auto paper_of = [&](const Patch& p) {
+    Region region;
+    join(region, cuts.count(p.id) ? cuts.at(p.id) : p.polygon);
+    return region;
+  };
+  for (const Patch& piece : m.patches) {
+    if (piece.glued_to < 0) continue;
+    const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
+    Region whole_overlap, host_paper;
+    join(whole_overlap, piece.polygon);
+    join(host_paper, host.polygon);
+    whole_overlap.intersection(host_paper);
+    Region overlap = paper_of(piece);
+    overlap.intersection(paper_of(host));
+    if (exact::area(overlap) >= std::min(options.min_glue_mm2, exact::area(whole_overlap)) - 1e-6) continue;
+    for (const Patch* p : {&piece, &host})
+      if (croppable(*p)) cut_patch(*p, true);
   }
   // Then all together, checked over the motion; the patches a failure names
   // keep their whole paper, and the rest is checked again.

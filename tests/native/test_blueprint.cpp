@@ -545,7 +545,18 @@ TEST_P(BlueprintLayout, DuplexPiecesAreOneLayerWithTheirReverseBehind) {
   if (!GetParam().duplex) return;
   BlueprintOptions folded;
   folded.paper = GetParam().paper;
-  EXPECT_LT(blueprint.pages.size(), layout_blueprint(design, folded).pages.size());
+  // Half the paper on the sheets' fronts: never more sheets (fewer, unless
+  // one large piece sets the count either way).
+  const Blueprint two_layers = layout_blueprint(design, folded);
+  auto fronts = [](const Blueprint& b) {
+    double paper = 0.0;
+    for (const BlueprintPage& page : b.pages)
+      for (const Piece& piece : page.pieces)
+        for (const PieceFace& face : piece.faces) paper += std::abs(signed_area(face.outline));
+    return paper;
+  };
+  EXPECT_LE(blueprint.pages.size(), two_layers.pages.size());
+  EXPECT_LT(fronts(blueprint), 0.75 * fronts(two_layers));
   EXPECT_EQ(blueprint.page_count(), static_cast<int>(2 * blueprint.pages.size() + blueprint.assembly_pages.size()));
   for (const Piece* piece : pieces) {
     ASSERT_EQ(piece->faces.size(), 1u);

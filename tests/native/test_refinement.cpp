@@ -3,6 +3,7 @@
 #include "popup/refinement.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "popup/blueprint.h"
@@ -48,9 +49,12 @@ bool in_polygon(const Polygon2& polygon, double x, double y) {
 
 // What a reader sees in each flat state, on a 0.5 mm grid: the cells that
 // some posed picture patch covers, and of those the cells inside `picture`.
+constexpr double kCellMm = 0.5, kGridFrom = -104.75;
+constexpr int kGridCells = 420;
 struct SeenCells {
   long paper[2] = {0, 0};
   long in_picture[2] = {0, 0};
+  std::vector<bool> seen_in_picture[2];  // row by row from kGridFrom
 };
 
 SeenCells seen_cells(const Mechanism& m, const std::function<bool(int, double, double)>& picture) {
@@ -64,11 +68,13 @@ SeenCells seen_cells(const Mechanism& m, const std::function<bool(int, double, d
       for (const Vec2& v : p.polygon) q.push_back((poses[static_cast<size_t>(p.id)] * Vec3(v.x(), v.y(), 0.0)).head<2>());
       posed.push_back(q);
     }
-    for (double y = -104.75; y < 105; y += 0.5)
-      for (double x = -104.75; x < 105; x += 0.5) {
+    for (int row = 0; row < kGridCells; ++row)
+      for (int column = 0; column < kGridCells; ++column) {
+        const double x = kGridFrom + kCellMm * column, y = kGridFrom + kCellMm * row;
         const bool covered = std::any_of(posed.begin(), posed.end(), [&](const Polygon2& q) { return in_polygon(q, x, y); });
         seen.paper[state] += covered;
         seen.in_picture[state] += covered && picture(state, x, y);
+        seen.seen_in_picture[state].push_back(covered && picture(state, x, y));
       }
   }
   return seen;
@@ -142,9 +148,33 @@ TEST(Refinement, HiddenPaperIsCutAndWhatIsSeenStays) {
   for (int s = 0; s < 2; ++s) EXPECT_EQ(after.paper[s], before.paper[s]) << "state " << s;
 }
 
-TEST(Refinement, PaperSeenInsideAPictureIsNeverCut) {
+// Cells seen inside the picture before and not after, that lie in a part of
+// that loss wider than `width`: some disc of that width is all lost.
+int lost_in_wide_parts(const SeenCells& before, const SeenCells& after, int state, double width) {
+  const std::vector<bool>&was = before.seen_in_picture[state], &is = after.seen_in_picture[state];
+  auto lost = [&](int row, int column) {
+    if (row < 0 || column < 0 || row >= kGridCells || column >= kGridCells) return false;
+    const size_t i = static_cast<size_t>(row * kGridCells + column);
+    return was[i] && !is[i];
+  };
+  const int r = static_cast<int>(std::ceil(0.5 * width / kCellMm));
+  int wide = 0;
+  for (int row = 0; row < kGridCells; ++row)
+    for (int column = 0; column < kGridCells; ++column) {
+      if (!lost(row, column)) continue;
+      bool all_lost = true;  // the disc of radius width/2 round the cell
+      for (int dy = -r; dy <= r && all_lost; ++dy)
+        for (int dx = -r; dx <= r && all_lost; ++dx)
+          if (dx * dx + dy * dy <= r * r) all_lost = lost(row + dy, column + dx);
+      wide += all_lost;
+    }
+  return wide;
+}
+
+TEST(Refinement, PaperSeenInsideAPictureIsCutOnlyInSliversNarrowerThanAKnife) {
   // Every example design, against two pictures that each cover part of it:
-  // the picture each flat state shows keeps every cell of paper it had.
+  // the picture each flat state shows keeps every cell of paper it had, but
+  // for slivers narrower than a knife cuts (dropped, not printed).
   for (const std::string name : {"figure9", "vm_on_pm_inner", "sm_on_pm", "ep_on_vm", "five_mechanisms"}) {
     Design design = example(name);
     simulate(design);
@@ -166,7 +196,8 @@ TEST(Refinement, PaperSeenInsideAPictureIsNeverCut) {
     const SeenCells after = seen_cells(design.mechanism, clearly_inside);
     EXPECT_FALSE(report.cropped_patches.empty()) << name;
     for (int s = 0; s < 2; ++s) {
-      EXPECT_EQ(after.in_picture[s], before.in_picture[s]) << name << " state " << s;
+      EXPECT_EQ(lost_in_wide_parts(before, after, s, RefineOptions().craft.min_strip_mm), 0) << name << " state " << s;
+      EXPECT_LE(before.in_picture[s] - after.in_picture[s], before.in_picture[s] / 200) << name << " state " << s;
       EXPECT_LE(after.paper[s], before.paper[s]) << name << " state " << s;
     }
   }
@@ -252,6 +283,97 @@ TEST(Refinement, CutsEveryPatchOfASolvedDesign) {
   for (const auto& kept : report.kept_whole) ADD_FAILURE() << "kept whole: " << kept.why;
   EXPECT_GE(report.cropped_patches.size(), 8u);
   EXPECT_LT(report.after.redundant[1], 0.8 * report.before.redundant[1]);
+}
+
+double distance_to(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const double t = std::clamp((p - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-300), 0.0, 1.0);
+  return (a + t * (b - a) - p).norm();
+}
+
+// Points of the polygon that no disc of at least `radius` lying inside it
+// covers, farther than `spare` from every segment of `exempt`: a
+// morphological opening, on a grid of disc centres, written here so that it
+// shares nothing with the Clipper offsets refinement cuts with.
+int points_in_no_disc(const Polygon2& polygon, double radius, const std::vector<std::array<Vec2, 2>>& exempt,
+                      double spare) {
+  constexpr double kStep = 0.5;  // between disc centres
+  // Within this of a disc is covered: discs off the grid's centres, and a
+  // square corner (which no disc reaches, and a knife cuts as well).
+  constexpr double kSlack = 0.75;
+  const size_t n = polygon.size();
+  Eigen::AlignedBox2d box;
+  for (const Vec2& v : polygon) box.extend(v);
+  const int columns = static_cast<int>(box.sizes().x() / kStep) + 1, rows = static_cast<int>(box.sizes().y() / kStep) + 1;
+  auto at = [&](int column, int row) { return Vec2(box.min() + kStep * Vec2(double(column), double(row))); };
+  // Each centre's largest disc inside the polygon (0 outside it).
+  std::vector<double> depth(static_cast<size_t>(columns * rows), 0.0);
+  for (int row = 0; row < rows; ++row)
+    for (int column = 0; column < columns; ++column) {
+      const Vec2 c = at(column, row);
+      if (!in_polygon(polygon, c.x(), c.y())) continue;
+      double d = 1e300;
+      for (size_t i = 0; i < n; ++i) d = std::min(d, distance_to(c, polygon[i], polygon[(i + 1) % n]));
+      depth[static_cast<size_t>(row * columns + column)] = d;
+    }
+  // The grid's points, and points just inside every edge: a needle thinner
+  // than the grid's step holds none of the grid's.
+  std::vector<Vec2> samples;
+  for (int row = 0; row < rows; ++row)
+    for (int column = 0; column < columns; ++column) samples.push_back(at(column, row));
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2 &a = polygon[i], &b = polygon[(i + 1) % n];
+    const double length = (b - a).norm();
+    if (length < 1e-9) continue;
+    const Vec2 inward = Vec2(-(b - a).y(), (b - a).x()) / length * 0.02;  // counter-clockwise outlines
+    for (double along = 0.0; along < length; along += 0.25) samples.push_back(a + (b - a) * (along / length) + inward);
+  }
+  // A point in a large disc is in a disc of `radius` inside that one, whose
+  // centre is at most twice `radius` away: no need to look farther.
+  const int reach = static_cast<int>(std::ceil((2 * radius + kSlack) / kStep)) + 1;
+  int thin = 0;
+  for (const Vec2& p : samples) {
+    if (!in_polygon(polygon, p.x(), p.y())) continue;
+    if (std::any_of(exempt.begin(), exempt.end(), [&](const auto& e) { return distance_to(p, e[0], e[1]) < spare; }))
+      continue;
+    const int column = static_cast<int>(std::lround((p.x() - box.min().x()) / kStep));
+    const int row = static_cast<int>(std::lround((p.y() - box.min().y()) / kStep));
+    bool covered = false;
+    for (int dy = -reach; dy <= reach && !covered; ++dy)
+      for (int dx = -reach; dx <= reach && !covered; ++dx) {
+        const int r = row + dy, c = column + dx;
+        if (r < 0 || c < 0 || r >= rows || c >= columns) continue;
+        const double d = depth[static_cast<size_t>(r * columns + c)];
+        covered = d >= radius && (at(c, r) - p).norm() <= d + kSlack;
+      }
+    thin += !covered;
+  }
+  return thin;
+}
+
+TEST(Refinement, LeavesNoSliverOnASolvedDesign) {
+  // What the reader sees and the glue are cut to what a knife can follow:
+  // no part of a cut patch is narrower, but along its hinges and slits (that
+  // paper is kept whole, and a hinge may end in a sharp corner).
+  Design design = read_design(fixture_path("refine_folded_spike"), Derived::Recompute);
+  simulate(design);
+  const std::string pictures = std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/";
+  Pattern source = load_pattern(pictures + "balloon.png");
+  Pattern target = load_pattern(pictures + "rocket.png");
+  place_on_page(source, target);
+  const Mechanism whole = design.mechanism;
+  const RefineOptions options;
+  const RefinementReport report = refine(design, source, target, options);
+  ASSERT_GE(report.cropped_patches.size(), 8u);
+  for (int id : report.cropped_patches) {
+    const Patch& cut = design.mechanism.patches[static_cast<size_t>(id)];
+    std::vector<std::array<Vec2, 2>> kept_whole;
+    for (const Hinge& h : whole.hinges)
+      if (h.patches[0] == id || h.patches[1] == id) kept_whole.push_back({h.line[0], h.line[1]});
+    for (const Slit& s : whole.slits)
+      if (s.patch == id) kept_whole.push_back({s.line[0], s.line[1]});
+    EXPECT_EQ(points_in_no_disc(cut.polygon, 0.4 * options.craft.min_strip_mm, kept_whole, 2 * options.craft.min_strip_mm), 0)
+        << patch_name(whole.patches[static_cast<size_t>(id)]) << ": paper narrower than a knife cuts";
+  }
 }
 
 }  // namespace
