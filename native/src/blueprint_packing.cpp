@@ -191,6 +191,7 @@ struct SheetGrid {
     bool found = false;
     const int last_x = static_cast<int>(std::floor((size.x() - f.size.x() - 1e-7) / kCellMm));
     for (int y = 0; y * kCellMm + f.size.y() <= size.y() - 1e-7; ++y) {
+      if (least_score_from(rule, y, f) >= score) break;
       Row candidates;  // bit x: the footprint's longest runs of marks lie on free cells at x
       candidates.fill(~uint64_t{0});
       for (const RunRow& run : f.runs) {
@@ -203,7 +204,7 @@ struct SheetGrid {
       for (int w = 0; w < kWords + 2 && 64 * w <= last_x; ++w)
         for (uint64_t bits = candidates[w]; bits; bits &= bits - 1) {
           const int x = 64 * w + __builtin_ctzll(bits);
-          if (x > last_x) break;
+          if (x > last_x || (rule == Placement::LeftTop && x * kRow >= score)) break;
           const long here = scored(rule, x, y, f);
           if (here >= score || !free_at(f, x, y)) continue;
           at_x = x, at_y = y, score = here, found = true;
@@ -211,8 +212,21 @@ struct SheetGrid {
     }
     return found;
   }
+  static constexpr long kRow = 1000;  // more than a sheet's columns
+  // No place in row `y` or below scores less: the rows past the best place
+  // found need no look.
+  long least_score_from(Placement rule, int y, const Footprint& f) const {
+    switch (rule) {
+      case Placement::TopLeft: return y * kRow;
+      case Placement::LeftTop: return 0;
+      case Placement::LowestBottom: return (y + f.height) * kRow;
+      case Placement::SmallestBox: break;
+    }
+    if (empty()) return 0;
+    const long w = std::max(x1 - x0, f.width), h = std::max(y1, y + f.height) - std::min(y0, y);
+    return y >= y0 ? w * h * kRow : 0;
+  }
   long scored(Placement rule, int x, int y, const Footprint& f) const {
-    constexpr long kRow = 1000;  // more than a sheet's columns
     switch (rule) {
       case Placement::TopLeft: return y * kRow + x;
       case Placement::LeftTop: return x * kRow + y;
@@ -235,9 +249,13 @@ struct SheetGrid {
 };
 
 // The turns a piece is tried at: its own (its smallest box) and each
-// quarter turn of it, then those laying its longest outer edges along the
-// sheet's edges.
-std::vector<double> turns_of(const Piece& piece, size_t edges) {
+// quarter turn of it, and those laying its 3 longest outer edges along the
+// sheet's edges (the first `coarse` of them); then every kFineTurnDeg, for
+// the packings that try more (a long diagonal piece may fit across).
+constexpr double kFineTurnDeg = 30.0;  // finer turns packed no fewer sheets on the bench, at twice the time
+constexpr size_t kLongEdges = 3;
+
+std::vector<double> turns_of(const Piece& piece, size_t& coarse) {
   std::vector<double> angles;
   auto add = [&](double a) {
     for (int quarter = 0; quarter < 4; ++quarter) {
@@ -252,7 +270,9 @@ std::vector<double> turns_of(const Piece& piece, size_t edges) {
   std::vector<Vec2> sides;
   for (size_t i = 0; i < hull.size(); ++i) sides.push_back(hull[(i + 1) % hull.size()] - hull[i]);
   std::sort(sides.begin(), sides.end(), [](const Vec2& a, const Vec2& b) { return a.norm() > b.norm(); });
-  for (size_t i = 0; i < sides.size() && i < edges; ++i) add(-std::atan2(sides[i].y(), sides[i].x()));
+  for (size_t i = 0; i < sides.size() && i < kLongEdges; ++i) add(-std::atan2(sides[i].y(), sides[i].x()));
+  coarse = angles.size();
+  for (double a = kFineTurnDeg; a < 90.0 - 1e-9; a += kFineTurnDeg) add(deg2rad(a));
   return angles;
 }
 
@@ -261,36 +281,157 @@ struct Turned {
   Footprint print;
 };
 
-// The pieces in `order` onto sheets: each onto the first sheet it fits, at
-// the turn and place `rule` puts first; given up (with more sheets than
-// `most_sheets`) when it would take more.
-std::vector<SheetGrid> place(const std::vector<std::vector<Turned>>& turned, const std::vector<size_t>& order,
-                             Placement rule, const Vec2& area, int pad, size_t most_sheets,
-                             std::vector<std::array<int, 4>>& where) {
+// A piece at each of its turns that fit a sheet; the packings that try few
+// turns try the first `coarse`.
+struct TurnedPiece {
+  std::vector<Turned> turns;
+  size_t coarse = 0;
+};
+
+struct Spot {
+  int sheet = -1, turn = -1, x = 0, y = 0;
+};
+
+// One greedy packing: where each piece went, and the sheets.
+struct Packing {
   std::vector<SheetGrid> grids;
-  where.assign(turned.size(), {-1, -1, 0, 0});  // sheet, turn, x, y
-  for (size_t index : order) {
-    const std::vector<Turned>& turns = turned[index];
-    for (size_t sheet = 0; sheet <= grids.size(); ++sheet) {
-      if (sheet == grids.size()) {
-        if (grids.size() == most_sheets) return grids;  // no better than one found already
-        grids.emplace_back(area, pad);
+  std::vector<Spot> where;
+  size_t stuck = 0;  // the position in the order of the first piece left out (all placed: the order's size)
+  bool complete() const { return stuck == where.size(); }
+  // Fewer sheets, then the last one emptiest (the others the fuller).
+  bool better_than(const Packing& other) const {
+    if (complete() != other.complete()) return complete();
+    if (grids.size() != other.grids.size()) return grids.size() < other.grids.size();
+    return grids.back().paper < other.grids.back().paper - 1e-6;
+  }
+};
+
+// The place on `grid` that `rule` puts first, over the piece's turns.
+bool best_spot(const TurnedPiece& piece, bool all_turns, const SheetGrid& grid, Placement rule, Spot& spot) {
+  int best = -1, x = 0, y = 0;
+  long score = std::numeric_limits<long>::max();
+  for (size_t k = 0; k < (all_turns ? piece.turns.size() : piece.coarse); ++k)
+    if (grid.find(piece.turns[k].print, rule, x, y, score)) best = static_cast<int>(k);
+  if (best < 0) return false;
+  spot.turn = best, spot.x = x, spot.y = y;
+  return true;
+}
+
+// The pieces in `order` onto sheets: each onto the first sheet it fits, at
+// the turn (of its coarse ones, or all) and place `rule` puts first; given
+// up at the first piece that would need more than `most_sheets`.
+Packing place(const std::vector<TurnedPiece>& turned, bool all_turns, const std::vector<size_t>& order,
+              Placement rule, const Vec2& area, int pad, size_t most_sheets) {
+  Packing out;
+  out.where.assign(turned.size(), Spot{});
+  for (out.stuck = 0; out.stuck < order.size(); ++out.stuck) {
+    const size_t index = order[out.stuck];
+    const TurnedPiece& piece = turned[index];
+    bool placed = false;
+    for (size_t sheet = 0; sheet <= out.grids.size() && !placed; ++sheet) {
+      if (sheet == out.grids.size()) {
+        if (out.grids.size() == most_sheets) return out;
+        out.grids.emplace_back(area, pad);
       }
-      int best = -1, best_x = 0, best_y = 0;
-      long score = std::numeric_limits<long>::max();
-      for (size_t k = 0; k < turns.size(); ++k)
-        if (grids[sheet].find(turns[k].print, rule, best_x, best_y, score)) best = static_cast<int>(k);
-      if (best < 0) {
-        if (grids[sheet].paper == 0.0)
-          throw Error("blueprint: piece " + std::to_string(turns.front().piece.part) + " does not fit an empty sheet");
+      Spot spot;
+      if (!best_spot(piece, all_turns, out.grids[sheet], rule, spot)) {
+        if (out.grids[sheet].paper == 0.0)
+          throw Error("blueprint: piece " + std::to_string(piece.turns.front().piece.part) + " does not fit an empty sheet");
         continue;
       }
-      grids[sheet].take(turns[best].print, best_x, best_y);
-      where[index] = {static_cast<int>(sheet), best, best_x, best_y};
-      break;
+      spot.sheet = static_cast<int>(sheet);
+      out.grids[sheet].take(piece.turns[static_cast<size_t>(spot.turn)].print, spot.x, spot.y);
+      out.where[index] = spot;
+      placed = true;
     }
   }
-  return grids;
+  return out;
+}
+
+constexpr Placement kRules[] = {Placement::TopLeft, Placement::LeftTop, Placement::LowestBottom, Placement::SmallestBox};
+
+// The pieces on `sheet`, the most paper first.
+std::vector<size_t> pieces_on(const Packing& packing, const std::vector<TurnedPiece>& turned, size_t sheet) {
+  std::vector<size_t> out;
+  for (size_t i = 0; i < packing.where.size(); ++i)
+    if (packing.where[i].sheet == static_cast<int>(sheet)) out.push_back(i);
+  std::stable_sort(out.begin(), out.end(), [&](size_t a, size_t b) {
+    return turned[a].turns.front().print.paper > turned[b].turns.front().print.paper;
+  });
+  return out;
+}
+
+// `sheet` drawn again from its pieces but `gone` (taken off: unplaced).
+void redraw(Packing& packing, const std::vector<TurnedPiece>& turned, const Vec2& area, int pad, size_t sheet,
+            const std::vector<size_t>& gone) {
+  for (size_t i : gone) packing.where[i].sheet = -1;
+  SheetGrid grid(area, pad);
+  for (size_t i = 0; i < packing.where.size(); ++i) {
+    const Spot& spot = packing.where[i];
+    if (spot.sheet == static_cast<int>(sheet)) grid.take(turned[i].turns[static_cast<size_t>(spot.turn)].print, spot.x, spot.y);
+  }
+  packing.grids[sheet] = std::move(grid);
+}
+
+bool put(Packing& packing, const std::vector<TurnedPiece>& turned, size_t index, size_t sheet,
+         Placement rule) {
+  Spot spot;
+  if (!best_spot(turned[index], true, packing.grids[sheet], rule, spot)) return false;
+  spot.sheet = static_cast<int>(sheet);
+  packing.grids[sheet].take(turned[index].turns[static_cast<size_t>(spot.turn)].print, spot.x, spot.y);
+  packing.where[index] = spot;
+  return true;
+}
+
+// Piece `moving` from the last sheet onto `host`, once `room` (pieces of
+// `host`) are off it; they then go onto the first sheet they fit, the last
+// included. Kept when the last sheet ends with less paper.
+bool move_off_last(const std::vector<TurnedPiece>& turned, const Vec2& area, int pad, size_t moving,
+                   size_t host, const std::vector<size_t>& room, Packing& packing) {
+  const size_t last = packing.grids.size() - 1;
+  for (Placement rule : kRules) {
+    Packing trial = packing;
+    redraw(trial, turned, area, pad, last, {moving});
+    redraw(trial, turned, area, pad, host, room);
+    if (!put(trial, turned, moving, host, rule)) continue;
+    bool placed = true;
+    for (size_t i = 0; i < room.size() && placed; ++i) {
+      placed = false;
+      for (size_t sheet = 0; sheet <= last && !placed; ++sheet) placed = put(trial, turned, room[i], sheet, rule);
+    }
+    if (!placed || trial.grids[last].paper >= packing.grids[last].paper - 1e-6) continue;
+    if (trial.grids[last].paper == 0.0) trial.grids.pop_back();
+    packing = std::move(trial);
+    return true;
+  }
+  return false;
+}
+
+// A local search on the best greedy packing: each piece on the last sheet
+// is tried on every earlier sheet, as it is or with up to kMostMadeRoom of
+// that sheet's pieces moved elsewhere to make room, until no move leaves the last
+// sheet with less paper. A last sheet emptied is one sheet fewer; else it
+// is at least the emptiest, and the others the fuller.
+constexpr size_t kMostMadeRoom = 1;  // two took up to 7 s a design on the bench for little more
+
+void empty_last_sheet(const std::vector<TurnedPiece>& turned, const Vec2& area, int pad, Packing& packing) {
+  for (bool moved = true; moved && packing.grids.size() > 1;) {
+    moved = false;
+    const size_t last = packing.grids.size() - 1;
+    for (size_t moving : pieces_on(packing, turned, last)) {
+      for (size_t host = 0; host < last && !moved; ++host) {
+        const std::vector<size_t> on_host = pieces_on(packing, turned, host);
+        std::vector<std::vector<size_t>> rooms{{}};
+        for (size_t a = 0; a < on_host.size(); ++a) rooms.push_back({on_host[a]});
+        if (kMostMadeRoom >= 2)
+          for (size_t a = 0; a < on_host.size(); ++a)
+            for (size_t b = a + 1; b < on_host.size(); ++b) rooms.push_back({on_host[a], on_host[b]});
+        for (const std::vector<size_t>& room : rooms)
+          if ((moved = move_off_last(turned, area, pad, moving, host, room, packing))) break;
+      }
+      if (moved) break;
+    }
+  }
 }
 
 }  // namespace
@@ -301,56 +442,56 @@ std::vector<BlueprintPage> pack(const std::vector<Piece>& pieces, const Eigen::A
   if (std::ceil(area.sizes().x() / kCellMm) + 2 * pad + 1 > kMaxCells)
     throw Error("blueprint: the paper is too wide to pack");
   // Every piece at every turn that fits a sheet.
-  std::vector<std::vector<Turned>> turned(pieces.size());
+  std::vector<TurnedPiece> turned(pieces.size());
   for (size_t i = 0; i < pieces.size(); ++i) {
-    for (double angle : turns_of(pieces[i], 3)) {
+    size_t coarse = 0;
+    const std::vector<double> angles = turns_of(pieces[i], coarse);
+    for (size_t k = 0; k < angles.size(); ++k) {
       Piece turn = pieces[i];
-      transform(turn, rotation(angle));
+      transform(turn, rotation(angles[k]));
       settle(turn);
       const Vec2 size = turn.bounds.sizes();
       if (size.x() > area.sizes().x() - 1e-7 || size.y() > area.sizes().y() - 1e-7) continue;
       Footprint print = footprint(turn, reach, pad);
-      turned[i].push_back({std::move(turn), std::move(print)});
+      turned[i].turns.push_back({std::move(turn), std::move(print)});
+      if (k < coarse) turned[i].coarse = turned[i].turns.size();
     }
-    if (turned[i].empty())
+    if (turned[i].turns.empty())
       throw Error("blueprint: piece " + std::to_string(pieces[i].part) + " does not fit an empty sheet");
+    if (turned[i].coarse == 0) turned[i].coarse = turned[i].turns.size();  // only a fine turn fits
   }
 
   // Greedy packings, each from one order (largest first, by three measures
-  // of large) and one rule of placement: the one on the fewest sheets wins,
-  // then the one whose last sheet holds least (the others fuller).
+  // of large), one rule of placement and the coarse or all turns (more
+  // turns do not always pack better: greedy, a piece placed well may leave
+  // the next worse room): the best is where the local search starts.
   auto by = [&](auto measure) {
     std::vector<size_t> order(pieces.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return measure(a) > measure(b) + 1e-9; });
     return order;
   };
-  const std::vector<std::vector<size_t>> orders{by([&](size_t i) { return turned[i].front().print.paper; }),
+  const std::vector<std::vector<size_t>> orders{by([&](size_t i) { return turned[i].turns.front().print.paper; }),
                                                 by([&](size_t i) { return pieces[i].bounds.volume(); }),
                                                 by([&](size_t i) { return pieces[i].bounds.sizes().maxCoeff(); })};
-  std::vector<SheetGrid> best;
-  std::vector<std::array<int, 4>> best_where;
-  for (Placement rule : {Placement::TopLeft, Placement::LeftTop, Placement::LowestBottom, Placement::SmallestBox})
-    for (const std::vector<size_t>& order : orders) {
-      std::vector<std::array<int, 4>> where;
-      std::vector<SheetGrid> grids =
-          place(turned, order, rule, area.sizes(), pad, best.empty() ? pieces.size() : best.size(), where);
-      if (std::any_of(where.begin(), where.end(), [](const std::array<int, 4>& w) { return w[0] < 0; })) continue;
-      if (best.empty() || grids.size() < best.size() ||
-          (grids.size() == best.size() && grids.back().paper < best.back().paper - 1e-6)) {
-        best = std::move(grids);
-        best_where = std::move(where);
+  Packing best;
+  for (bool all_turns : {false, true})
+    for (Placement rule : kRules)
+      for (const std::vector<size_t>& order : orders) {
+        Packing trial = place(turned, all_turns, order, rule, area.sizes(), pad,
+                              best.grids.empty() ? pieces.size() : best.grids.size());
+        if (best.grids.empty() || trial.better_than(best)) best = std::move(trial);
       }
-    }
+  empty_last_sheet(turned, area.sizes(), pad, best);
 
-  std::vector<BlueprintPage> pages(best.size());
+  std::vector<BlueprintPage> pages(best.grids.size());
   for (size_t i = 0; i < pieces.size(); ++i) {
-    const auto [sheet, turn, x, y] = best_where[i];
-    Piece fitted = turned[i][turn].piece;
-    const Vec2 at = area.min() + kCellMm * Vec2(x, y) - fitted.bounds.min();
+    const Spot& spot = best.where[i];
+    Piece fitted = turned[i].turns[static_cast<size_t>(spot.turn)].piece;
+    const Vec2 at = area.min() + kCellMm * Vec2(spot.x, spot.y) - fitted.bounds.min();
     transform(fitted, translation(at));
     fitted.bounds = Eigen::AlignedBox2d(fitted.bounds.min() + at, fitted.bounds.max() + at);
-    pages[sheet].pieces.push_back(fitted);
+    pages[static_cast<size_t>(spot.sheet)].pieces.push_back(fitted);
   }
   for (BlueprintPage& page : pages)
     std::sort(page.pieces.begin(), page.pieces.end(), [](const Piece& a, const Piece& b) { return a.part < b.part; });
