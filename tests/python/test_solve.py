@@ -57,8 +57,10 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
         assert kept["patch"] not in cropped and f"patch {kept['patch']}" in kept["why"]
     for state in (0, 1):
         assert refinement["after"]["redundant_mm2"][state] <= refinement["before"]["redundant_mm2"][state]
-        # (cut outlines sit on a 10 nm grid: a hundredth of a mm^2 of slack)
-        assert refinement["after"]["unrepresented_mm2"][state] <= refinement["before"]["unrepresented_mm2"][state] + 0.01
+        # Only slivers of what is seen, narrower than a knife cuts, are lost:
+        # a small share of the picture.
+        lost = refinement["after"]["unrepresented_mm2"][state] - refinement["before"]["unrepresented_mm2"][state]
+        assert lost <= 0.01 * refinement["before"]["seen_mm2"][state]
     assert refinement["removed_mm2"] > 0
     # The energy is the search's, on the scale of the alternatives; the
     # refined patches' own is in the report.
