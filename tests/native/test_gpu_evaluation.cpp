@@ -79,15 +79,15 @@ TEST(GpuEvaluation, AutoTakesTheGpuForThePaperPresetOnlyWhereOneCanBeUsed) {
   paper.preset = Preset::Paper;
   paper.max_mechanisms = 1;
   paper.max_extended = 0;
-  paper.ga_runs = 1;
-  paper.ga_generations = 2;
-  paper.ga_population = 16;
+  paper.ga.runs = 1;
+  paper.ga.generations = 2;
+  paper.ga.population = 16;
   EXPECT_EQ(solve(source, target, paper).stats.device, gpu_if_any);
   SolveOptions fast;
   fast.max_mechanisms = 1;
   fast.max_extended = 0;
-  fast.fast_root_generations = 2;
-  fast.fast_evaluation_budget = 100;
+  fast.fast.root_generations = 2;
+  fast.fast.evaluation_budget = 100;
   EXPECT_EQ(solve(source, target, fast).stats.device, Device::Cpu);
 }
 

@@ -38,10 +38,10 @@ SolveOptions quick() {
   SolveOptions o;
   o.max_mechanisms = 2;
   o.max_extended = 2;
-  o.fast_root_generations = 6;
-  o.fast_screen_samples = 3;
-  o.fast_refine_candidates = 1;
-  o.fast_evaluation_budget = 1500;
+  o.fast.root_generations = 6;
+  o.fast.screen_samples = 3;
+  o.fast.refine_candidates = 1;
+  o.fast.evaluation_budget = 1500;
   o.search_raster_mm = 3.0;
   o.final_raster_mm = 2.0;
   o.final_collision_step_mm = 1.0;
@@ -71,6 +71,19 @@ TEST(Solver, OptionsAreValidated) {
   o = SolveOptions{};
   o.time_limit_s = -1;
   expect_rejected(o, "Time Limit (s) must be from 0");
+  // The strategies' own options.
+  o = SolveOptions{};
+  o.fast.polish_step = 0;
+  expect_rejected(o, "polish step");
+  o = SolveOptions{};
+  o.fast.screen_samples = 0;
+  expect_rejected(o, "screen samples");
+  o = SolveOptions{};
+  o.ga.mutation_step = 2;
+  expect_rejected(o, "mutation step");
+  o = SolveOptions{};
+  o.search_collision_max_samples = o.search_collision_min_samples - 1;
+  expect_rejected(o, "most collision samples");
   EXPECT_THROW(preset_from_string("slow"), Error);
   EXPECT_EQ(preset_from_string("paper"), Preset::Paper);
 }
@@ -148,9 +161,9 @@ TEST(Solver, ProgressIsReportedAndCancellationKeepsTheBestSoFar) {
 TEST(Solver, PaperPresetRunsThePublishedGeneticAlgorithm) {
   SolveOptions o = quick();
   o.preset = Preset::Paper;
-  o.ga_runs = 2;
-  o.ga_generations = 3;
-  o.ga_population = 24;
+  o.ga.runs = 2;
+  o.ga.generations = 3;
+  o.ga.population = 24;
   o.max_mechanisms = 1;
   o.max_extended = 1;
   const SolveResult r = solve(pictures().disk, pictures().triangle, o);

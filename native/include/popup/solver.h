@@ -43,6 +43,61 @@ enum class Preset { Fast, Paper };
 const char* to_string(Preset preset);
 Preset preset_from_string(const std::string& name);  // throws popup::Error
 
+// The fast preset's search (its strategy is native/src/fast_growth.h): the
+// effort it spends, and the size and step of each evolution strategy it
+// runs. A step is the standard deviation of a gene's change (genes lie in
+// 0..1); a population is the strategy's lambda.
+struct FastGrowthOptions {
+  // The two roots (a PM and a VM), each evolved from random genes.
+  int root_population = 48;
+  int root_generations = 30;
+  double root_step = 0.15;
+  // The better root settled on all its genes before it grows.
+  int settle_population = 24;
+  int settle_generations = 12;
+  double settle_step = 0.05;
+  // Every way of growing the tree by one node is screened on this many
+  // random placements of the new node.
+  int screen_samples = 10;
+  long long evaluation_budget = 10000;  // growth stops once this many are spent
+  // The best screened ways refined side by side: first the new node's genes
+  // alone, broadly, then all genes together, finely.
+  int refine_candidates = 3;
+  int new_node_population = 16;
+  int new_node_generations = 10;
+  double new_node_step = 0.15;
+  int joint_population = 16;
+  int joint_generations = 6;
+  double joint_step = 0.03;
+  // A node must pay for itself (paper to cut and glue, and search time): it
+  // must save at least the larger of these, the second a share of the
+  // energy of the tree without it.
+  double min_gain = 1e-3;
+  double min_relative_gain = 0.01;
+  // The grown tree's last polish: every gene, small steps.
+  int polish_population = 24;
+  int polish_generations = 20;
+  double polish_step = 0.02;
+
+  void validate() const;  // throws popup::Error naming the option and its range
+};
+
+// The paper preset's genetic algorithm (section 4.2.2; its strategy is
+// native/src/paper_genetic_algorithm.h), with the published rates.
+struct PaperGaOptions {
+  int runs = 10;
+  int generations = 50;
+  int population = 1000;
+  double crossover = 0.4;  // probability a pair of parents is crossed
+  double mutation = 0.3;   // probability a child is mutated
+  double mutation_step = 0.1;  // the normal step a mutation takes on each gene not frozen
+  int levels = 1024;  // integer values per parameter
+  // Good vertices frozen between runs (the paper's greedy acceleration).
+  bool greedy_acceleration = true;
+
+  void validate() const;  // throws popup::Error naming the option and its range
+};
+
 struct SolveOptions {
   Preset preset = Preset::Fast;
   std::uint64_t seed = 1;
@@ -65,25 +120,16 @@ struct SolveOptions {
   // checked at fewer pull angles than a design reported (BuildOptions).
   double search_raster_mm = 1.5;
   double search_collision_step_mm = 2.0;
+  // The coarse sampling's bounds: a quick look, whatever the step (the
+  // reported designs get the fine one).
+  int search_collision_min_samples = 24;
+  int search_collision_max_samples = 256;
   int search_constraint_samples = 61;
   // Energy of the designs reported.
   double final_raster_mm = 1.0;
   double final_collision_step_mm = 0.1;
-  // The paper's GA.
-  int ga_runs = 10;
-  int ga_generations = 50;
-  int ga_population = 1000;
-  double ga_crossover = 0.4;
-  double ga_mutation = 0.3;
-  int ga_levels = 1024;  // integer values per parameter
-  bool greedy_acceleration = true;
-  // The fast search's effort.
-  int fast_root_population = 48;
-  int fast_root_generations = 30;
-  int fast_screen_samples = 10;
-  long long fast_evaluation_budget = 10000;  // growth stops once this many are spent
-  int fast_refine_candidates = 3;
-  double fast_min_gain = 1e-3;  // the least energy a new node must save
+  PaperGaOptions ga;
+  FastGrowthOptions fast;
   // How much the refined silhouette's IoU deficit weighs against the shape
   // context in the fast preset's objective (energy.h, Objective::Seen).
   // Measured on the nine bench pairs: 2.5 and 4 give the same mean IoU

@@ -1,0 +1,137 @@
+#include "fast_growth.h"
+
+#include <algorithm>
+
+namespace popup {
+
+namespace {
+
+std::vector<int> all_genes(const Configuration& c) {
+  std::vector<int> k(static_cast<size_t>(c.gene_count()));
+  for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<int>(i);
+  return k;
+}
+
+}  // namespace
+
+FastGrowth::FastGrowth(Evaluator& evaluator, const FastGrowthOptions& options, int max_mechanisms, int max_extended,
+                       std::uint64_t seed)
+    : evaluator_(evaluator), options_(options), max_mechanisms_(max_mechanisms), max_extended_(max_extended),
+      rng_(seed) {}
+
+Genes FastGrowth::random_genes(int n) {
+  Genes g(static_cast<size_t>(n));
+  for (double& x : g) x = std::uniform_real_distribution<double>(0.0, 1.0)(rng_);
+  return g;
+}
+
+Evolution FastGrowth::evolution(const Configuration& c, const Genes& start, const std::vector<int>& active,
+                                bool randomise, int lambda, int generations, double step) {
+  return Evolution(c, start, active, randomise, lambda, generations, step, rng_());
+}
+
+std::vector<Candidate> FastGrowth::evolve_together(std::vector<Evolution> evolutions) {
+  for (;;) {
+    std::vector<Trial> trials;
+    std::vector<size_t> first;  // each evolution's first trial
+    for (const Evolution& e : evolutions) {
+      first.push_back(trials.size());
+      for (const Genes& g : e.proposed()) trials.push_back(Trial{&e.configuration(), g, e.bound()});
+    }
+    first.push_back(trials.size());
+    if (trials.empty()) break;
+    const std::vector<Score> scores = evaluator_.evaluate(trials);
+    for (size_t k = 0; k < evolutions.size(); ++k)
+      if (!evolutions[k].done())
+        evolutions[k].take(std::vector<Score>(scores.begin() + static_cast<long>(first[k]),
+                                              scores.begin() + static_cast<long>(first[k + 1])));
+  }
+  std::vector<Candidate> best;
+  for (const Evolution& e : evolutions) best.push_back(e.best());
+  return best;
+}
+
+Candidate FastGrowth::evolve(const Configuration& c, const Genes& start, const std::vector<int>& active,
+                             bool randomise, int lambda, int generations, double step) {
+  std::vector<Evolution> one;
+  one.push_back(evolution(c, start, active, randomise, lambda, generations, step));
+  return evolve_together(std::move(one)).front();
+}
+
+void FastGrowth::run() {
+  evaluator_.plan(options_.evaluation_budget);
+  std::vector<Evolution> roots;
+  for (NodeType type : {NodeType::PM, NodeType::VM}) {
+    Configuration c;
+    c.nodes.push_back(NodeSpec{type, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+    roots.push_back(evolution(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true,
+                              options_.root_population, options_.root_generations, options_.root_step));
+  }
+  // The root that scores best alone grows. Growing the second best too,
+  // each on half the budget, did worse on the bench pairs (mean IoU 0.776
+  // against 0.785), and on twice the budget barely better (0.789).
+  Candidate root;
+  for (const Candidate& found : evolve_together(std::move(roots)))
+    if (root.configuration.nodes.empty() || found.score < root.score) root = found;
+  grow(root);
+}
+
+void FastGrowth::grow(Candidate current) {
+  current = evolve(current.configuration, current.genes, all_genes(current.configuration), false,
+                   options_.settle_population, options_.settle_generations, options_.settle_step);
+  while (evaluator_.evaluations() < options_.evaluation_budget) {
+    const std::vector<Configuration> ways = expansions(current.configuration, max_mechanisms_, max_extended_);
+    if (ways.empty()) break;
+    // Screen every way of growing the tree by one node on a few random
+    // placements, all in one batch. Growing only matters where it beats
+    // the tree as it is.
+    const size_t samples = static_cast<size_t>(options_.screen_samples);
+    const double to_beat = current.score.tier == 0 ? current.score.energy : kNoBound;
+    std::vector<Trial> trials;
+    for (const Configuration& c : ways)
+      for (size_t s = 0; s < samples; ++s) {
+        Genes g = current.genes;
+        const Genes extra = random_genes(gene_count(c.nodes.back()));
+        g.insert(g.end(), extra.begin(), extra.end());
+        trials.push_back(Trial{&c, std::move(g), to_beat});
+      }
+    const std::vector<Score> scores = evaluator_.evaluate(trials);
+    std::vector<Candidate> screened;
+    for (size_t o = 0; o < ways.size(); ++o) {
+      const auto first = scores.begin() + static_cast<long>(o * samples);
+      const size_t best =
+          static_cast<size_t>(std::min_element(first, first + static_cast<long>(samples)) - scores.begin());
+      screened.push_back(Candidate{ways[o], trials[best].genes, scores[best]});
+    }
+    std::stable_sort(screened.begin(), screened.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+    // The most promising refined side by side: the new node's genes first, then all.
+    std::vector<Evolution> new_genes, all;
+    for (int i = 0; i < options_.refine_candidates && i < static_cast<int>(screened.size()); ++i) {
+      const Candidate& s = screened[i];
+      if (s.score.tier == 2) break;
+      std::vector<int> fresh;
+      const int first = s.configuration.gene_count() - gene_count(s.configuration.nodes.back());
+      for (int k = first; k < s.configuration.gene_count(); ++k) fresh.push_back(k);
+      new_genes.push_back(evolution(s.configuration, s.genes, fresh, false, options_.new_node_population,
+                                    options_.new_node_generations, options_.new_node_step));
+    }
+    for (const Candidate& r : evolve_together(std::move(new_genes)))
+      all.push_back(evolution(r.configuration, r.genes, all_genes(r.configuration), false, options_.joint_population,
+                              options_.joint_generations, options_.joint_step));
+    Candidate grown;
+    for (const Candidate& r : evolve_together(std::move(all)))
+      if (grown.configuration.nodes.empty() || r.score < grown.score) grown = r;
+    const double worth = std::max(options_.min_gain, options_.min_relative_gain * current.score.energy);
+    if (grown.configuration.nodes.empty() ||
+        !(grown.score.tier <= current.score.tier && grown.score.energy < current.score.energy - worth))
+      break;
+    current = grown;
+  }
+  evaluator_.plan(evaluator_.evaluations() +
+                  static_cast<long long>(options_.polish_population) * options_.polish_generations);
+  evolve(current.configuration, current.genes, all_genes(current.configuration), false, options_.polish_population,
+         options_.polish_generations, options_.polish_step);
+}
+
+}  // namespace popup

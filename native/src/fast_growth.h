@@ -1,0 +1,44 @@
+// The fast preset's strategy: the better of the two roots, then the tree
+// grown one node at a time while a node pays for itself and the budget
+// lasts. Each way of growing by one node is screened on a few random
+// placements (all of them one batch); only the most promising are refined
+// by evolution strategies (evolution_strategy.h) over the new node's genes
+// and then over all of them, side by side. The budget is counted, not
+// timed: same seed, same design.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "evolution_strategy.h"
+#include "popup/solver.h"
+#include "search_evaluator.h"
+
+namespace popup {
+
+class FastGrowth {
+ public:
+  FastGrowth(Evaluator& evaluator, const FastGrowthOptions& options, int max_mechanisms, int max_extended,
+             std::uint64_t seed);
+  // Throws SearchStopped; what was found so far is in the evaluator's archive.
+  void run();
+
+ private:
+  Evaluator& evaluator_;
+  FastGrowthOptions options_;
+  int max_mechanisms_, max_extended_;
+  std::mt19937_64 rng_;
+
+  // Grows the tree from `current`, then polishes it.
+  void grow(Candidate current);
+  Evolution evolution(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
+                      int lambda, int generations, double step);
+  // Runs the evolutions side by side: each generation of all of them is one batch.
+  std::vector<Candidate> evolve_together(std::vector<Evolution> evolutions);
+  Candidate evolve(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
+                   int lambda, int generations, double step);
+  Genes random_genes(int n);
+};
+
+}  // namespace popup
