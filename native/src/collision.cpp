@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 
+#include "collision_pairs.h"
 #include "popup/motion.h"
 
 namespace popup {
@@ -26,6 +27,25 @@ bool slit_pair(const Mechanism& m, int a, int b) {
   for (const Slit& s : m.slits)
     if ((s.patch == a && s.slide_patch == b) || (s.patch == b && s.slide_patch == a)) return true;
   return false;
+}
+
+std::vector<std::pair<int, int>> pairs_that_may_not_touch(const Mechanism& m) {
+  const auto exempt = exempt_body_pairs(m);
+  const size_t n = m.patches.size();
+  std::vector<std::pair<int, int>> pairs;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      if (!exempt[m.patches[i].body][m.patches[j].body] && !slit_pair(m, static_cast<int>(i), static_cast<int>(j)))
+        pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+  return pairs;
+}
+
+MotionOptions collision_sampling(const CollisionOptions& options) {
+  MotionOptions sampling;
+  sampling.min_samples = options.min_samples;
+  sampling.max_step_mm = options.max_step_mm;
+  sampling.max_samples = options.max_samples;
+  return sampling;
 }
 
 namespace {
@@ -155,15 +175,10 @@ std::vector<std::vector<Triangle>> eroded_triangles(const Mechanism& m, double t
 
 CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& options) {
   CollisionReport report;
-  const auto exempt = exempt_body_pairs(m);
   const size_t n = m.patches.size();
   const std::vector<std::vector<Triangle>> triangles = eroded_triangles(m, options.tolerance_mm);
 
-  MotionOptions sampling;
-  sampling.min_samples = options.min_samples;
-  sampling.max_step_mm = options.max_step_mm;
-  sampling.max_samples = options.max_samples;
-  const std::vector<double> ts = adaptive_samples(m, sampling, &report.largest_step_mm);
+  const std::vector<double> ts = adaptive_samples(m, collision_sampling(options), &report.largest_step_mm);
   report.samples = static_cast<int>(ts.size());
   report.step_bound_met = report.largest_step_mm <= options.max_step_mm;
 
@@ -178,12 +193,7 @@ CollisionReport find_collisions(const Mechanism& m, const CollisionOptions& opti
     it->second.last_t = t;
   };
 
-  // The pairs of patches that may not touch.
-  std::vector<std::pair<int, int>> tested;
-  for (size_t i = 0; i < n; ++i)
-    for (size_t j = i + 1; j < n; ++j)
-      if (!exempt[m.patches[i].body][m.patches[j].body] && !slit_pair(m, static_cast<int>(i), static_cast<int>(j)))
-        tested.emplace_back(static_cast<int>(i), static_cast<int>(j));
+  const std::vector<std::pair<int, int>> tested = pairs_that_may_not_touch(m);
 
   std::vector<std::vector<PosedTriangle>> posed(n);
   std::vector<size_t> posed_at(n, 0);  // the sample a patch's triangles were posed for
