@@ -384,14 +384,12 @@ int solve_command(int argc, char** argv) {
               e.Ec, e.Ea, e.Ef, e.collision_free ? "collision-free" : "COLLIDING",
               design.solve->configuration.c_str(), design.solve->evaluations, design.solve->seconds,
               design.solve->timed_out ? " (time limit reached)" : "");
-  if (!design.refinement.empty()) {
-    const nlohmann::json& r = design.refinement;
+  if (design.refinement) {
+    const popup::RefinementReport& r = *design.refinement;
     std::printf("refined %zu patches: %.0f mm^2 of paper cut; redundant %.0f + %.0f mm^2 -> %.0f + %.0f mm^2\n",
-                r["cropped_patches"].size(), r["removed_mm2"].get<double>(), r["before"]["redundant_mm2"][0].get<double>(),
-                r["before"]["redundant_mm2"][1].get<double>(), r["after"]["redundant_mm2"][0].get<double>(),
-                r["after"]["redundant_mm2"][1].get<double>());
-    for (const nlohmann::json& k : r["kept_whole"])
-      std::printf("  patch %d kept whole: %s\n", k["patch"].get<int>(), k["why"].get<std::string>().c_str());
+                r.cropped_patches.size(), r.removed_mm2, r.before.redundant[0], r.before.redundant[1],
+                r.after.redundant[0], r.after.redundant[1]);
+    for (const popup::KeptWhole& k : r.kept_whole) std::printf("  patch %d kept whole: %s\n", k.patch, k.why.c_str());
   }
   if (design.fidelity) print_fidelity(*design.fidelity);
   if (!e.collision_free) {

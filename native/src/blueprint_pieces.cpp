@@ -460,15 +460,15 @@ std::vector<Piece> PieceMaker::make_pieces(int patch, double width, double heigh
   return halves;
 }
 
-void attach_textures(Piece& piece, const nlohmann::json& textures, const std::string& directory) {
-  for (const nlohmann::json& t : textures) {
-    if (t["patch"].is_null()) continue;  // the page
-    const int patch = t["patch"].get<int>();
-    const int face = t["face"].get<std::string>() == "front" ? 1 : -1;
-    std::filesystem::path path = t["path"].get<std::string>();
+void attach_textures(Piece& piece, const std::vector<TextureFile>& textures, const std::string& directory) {
+  for (const TextureFile& t : textures) {
+    if (t.patch < 0) continue;  // the page
+    const int patch = t.patch;
+    const int face = t.face;
+    std::filesystem::path path = t.path;
     if (path.is_relative() && !directory.empty()) path = std::filesystem::path(directory) / path;
-    const Vec2 origin(t["origin"][0].get<double>(), t["origin"][1].get<double>());
-    const Vec2 size(t["size"][0].get<double>(), t["size"][1].get<double>());
+    const Vec2 origin = t.origin_mm;
+    const Vec2 size = t.size_mm;
     for (std::vector<PieceFace>* faces : {&piece.faces, &piece.back_side})
       for (PieceFace& f : *faces)
         if (patch == piece.patch && f.face == face) f.texture = path.string(), f.texture_origin = origin, f.texture_size = size;

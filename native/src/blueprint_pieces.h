@@ -5,11 +5,11 @@
 // to native/src/blueprint*.
 #pragma once
 
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "blueprint_joints.h"
+#include "popup/design_file.h"
 
 namespace popup::blueprint_detail {
 
@@ -46,6 +46,6 @@ class PieceMaker {
 
 // The design's painted textures (paths relative to `directory`) onto the
 // piece's faces, and onto its tabs those of the faces they cover.
-void attach_textures(Piece& piece, const nlohmann::json& textures, const std::string& directory);
+void attach_textures(Piece& piece, const std::vector<TextureFile>& textures, const std::string& directory);
 
 }  // namespace popup::blueprint_detail

@@ -102,17 +102,17 @@ class Reader {
 
 std::string at(const std::string& base, size_t i) { return base + "[" + std::to_string(i) + "]"; }
 
-LinkageTree read_tree(const Reader& r, const json& j) {
+LinkageTree read_tree(const Reader& r, const json& j, const std::string& base = "linkage_tree") {
   LinkageTree tree;
-  const json& nodes = r.array(r.member(j, "linkage_tree", "nodes"), "linkage_tree.nodes");
+  const json& nodes = r.array(r.member(j, base, "nodes"), base + ".nodes");
   // Beyond what solve designs the mechanism and its checks grow without use.
   constexpr size_t kMaxNodes = kMaxTreeMechanisms + kMaxTreeExtendedPatches;
   if (nodes.size() > kMaxNodes)
-    r.fail("linkage_tree.nodes", "holds " + std::to_string(nodes.size()) + " nodes; a design has at most " +
+    r.fail(base + ".nodes", "holds " + std::to_string(nodes.size()) + " nodes; a design has at most " +
                                      std::to_string(kMaxNodes) + " (" + std::to_string(kMaxTreeMechanisms) +
                                      " mechanisms and " + std::to_string(kMaxTreeExtendedPatches) + " extended patches)");
   for (size_t i = 0; i < nodes.size(); ++i) {
-    const std::string where = at("linkage_tree.nodes", i);
+    const std::string where = at(base + ".nodes", i);
     const json& n = nodes[i];
     LinkageNode node;
     node.id = r.integer(r.member(n, where, "id"), where + ".id", 0, static_cast<long long>(kMaxNodes));
@@ -140,13 +140,13 @@ LinkageTree read_tree(const Reader& r, const json& j) {
     tree.nodes.push_back(std::move(node));
   }
   if (tree.mechanism_count() > kMaxTreeMechanisms || tree.extended_patch_count() > kMaxTreeExtendedPatches)
-    r.fail("linkage_tree.nodes", "holds " + std::to_string(tree.mechanism_count()) + " mechanisms and " +
+    r.fail(base + ".nodes", "holds " + std::to_string(tree.mechanism_count()) + " mechanisms and " +
                                      std::to_string(tree.extended_patch_count()) + " extended patches; at most " +
                                      std::to_string(kMaxTreeMechanisms) + " and " +
                                      std::to_string(kMaxTreeExtendedPatches));
   if (j.contains("pull_tab")) {
     const json& t = j["pull_tab"];
-    const std::string where = "linkage_tree.pull_tab";
+    const std::string where = base + ".pull_tab";
     if (!t.is_object()) r.fail(where, "expected an object");
     if (t.contains("enabled")) {
       if (!t["enabled"].is_boolean()) r.fail(where + ".enabled", "expected true or false");
@@ -375,6 +375,162 @@ SolveSummary read_solve_summary(const Reader& r, const json& j) {
   return s;
 }
 
+EnergyTerms read_energy(const Reader& r, const json& e, const std::string& where) {
+  EnergyTerms terms;
+  terms.E = r.number(r.member(e, where, "E"), where + ".E");
+  terms.Ec = r.number(r.member(e, where, "Ec"), where + ".Ec");
+  terms.Ea = r.number(r.member(e, where, "Ea"), where + ".Ea");
+  terms.Ef = r.number(r.member(e, where, "Ef"), where + ".Ef");
+  terms.collision_free = read_flag(r, r.member(e, where, "collision_free"), where + ".collision_free");
+  // Designs from before the search ranked by anything but E.
+  terms.objective = e.contains("objective") ? r.number(e["objective"], where + ".objective") : terms.E;
+  for (const auto& [key, values] : {std::pair{"seen_iou", terms.seen_iou}, std::pair{"redundant", terms.redundant},
+                                    std::pair{"unrepresented", terms.unrepresented}}) {
+    if (!e.contains(key)) continue;
+    const std::string name = where + "." + key;
+    const json& pair = r.array(e[key], name);
+    if (pair.size() != 2) r.fail(name, "expected two numbers, one per state");
+    for (size_t s = 0; s < 2; ++s) values[s] = r.number(pair[s], at(name, s));
+  }
+  return terms;
+}
+
+// `patches`: how many patches the outlines may name.
+Outlines read_outlines(const Reader& r, const json& j, const std::string& base, size_t patches) {
+  Outlines outlines;
+  const json& entries = r.array(j, base);
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const std::string where = at(base, i);
+    const int patch = r.integer(r.member(entries[i], where, "patch"), where + ".patch", 0,
+                                static_cast<long long>(patches) - 1);
+    if (outlines.count(patch)) r.fail(where + ".patch", "patch " + std::to_string(patch) + " has two outlines");
+    const json& polygon = r.array(r.member(entries[i], where, "polygon"), where + ".polygon");
+    constexpr size_t kMaxOutlineVertices = 100000;
+    if (polygon.size() > kMaxOutlineVertices)
+      r.fail(where + ".polygon", "has " + std::to_string(polygon.size()) + " vertices; at most " +
+                                     std::to_string(kMaxOutlineVertices));
+    Polygon2& outline = outlines[patch];
+    for (size_t k = 0; k < polygon.size(); ++k) outline.push_back(r.vec2(polygon[k], at(where + ".polygon", k)));
+  }
+  return outlines;
+}
+
+Fidelity read_fidelity(const Reader& r, const json& j, const std::string& where) {
+  try {
+    return fidelity_from_json(j, where);
+  } catch (const Error& e) {
+    throw Error(r.origin() + ": " + e.what());
+  }
+}
+
+json alternative_to_json(const Alternative& a) {
+  json j = {{"energy", energy_to_json(a.energy)},
+            {"configuration", a.configuration},
+            {"linkage_tree", tree_to_json(a.tree)}};
+  if (a.fidelity) j["fidelity"] = to_json(*a.fidelity);
+  if (!a.outlines.empty()) j["outlines"] = outlines_to_json(a.outlines);
+  return j;
+}
+
+Alternative read_alternative(const Reader& r, const json& j, const std::string& where) {
+  // No tree has more patches: each node adds at most four, and the ground.
+  constexpr size_t kMaxPatches = 4 * (kMaxTreeMechanisms + kMaxTreeExtendedPatches) + 1;
+  Alternative a;
+  a.energy = read_energy(r, r.member(j, where, "energy"), where + ".energy");
+  a.configuration = r.text(r.member(j, where, "configuration"), where + ".configuration");
+  a.tree = read_tree(r, r.member(j, where, "linkage_tree"), where + ".linkage_tree");
+  if (j.contains("outlines")) a.outlines = read_outlines(r, j["outlines"], where + ".outlines", kMaxPatches);
+  if (j.contains("fidelity")) a.fidelity = read_fidelity(r, j["fidelity"], where + ".fidelity");
+  return a;
+}
+
+json texture_to_json(const TextureFile& t) {
+  return {{"patch", t.patch < 0 ? json(nullptr) : json(t.patch)},
+          {"face", t.face > 0 ? "front" : "back"},
+          {"path", t.path},
+          {"origin", point(t.origin_mm)},
+          {"size", point(t.size_mm)}};
+}
+
+TextureFile read_texture(const Reader& r, const json& j, const std::string& where, size_t patches) {
+  TextureFile t;
+  const json& patch_id = r.member(j, where, "patch");  // null: the page
+  if (!patch_id.is_null()) t.patch = r.integer(patch_id, where + ".patch", 0, static_cast<long long>(patches) - 1);
+  const std::string face = r.text(r.member(j, where, "face"), where + ".face");
+  if (face != "front" && face != "back") r.fail(where + ".face", "must be \"front\" or \"back\"");
+  t.face = face == "front" ? 1 : -1;
+  t.path = r.text(r.member(j, where, "path"), where + ".path");
+  t.size_mm = r.vec2(r.member(j, where, "size"), where + ".size");
+  if (t.size_mm.x() <= 0 || t.size_mm.y() <= 0) r.fail(where + ".size", "must be positive");
+  t.origin_mm = r.vec2(r.member(j, where, "origin"), where + ".origin");
+  if ((t.origin_mm + Vec2(t.size_mm.x(), -t.size_mm.y())).cwiseAbs().maxCoeff() > kMaxDesignCoordinateMm)
+    r.fail(where + ".size", "reaches past " + std::to_string(static_cast<int>(kMaxDesignCoordinateMm)) +
+                                " mm from the page centre");
+  return t;
+}
+
+json areas_to_json(const CoverageAreas& a, bool with_seen) {
+  json j = {{"redundant_mm2", {a.redundant[0], a.redundant[1]}},
+            {"unrepresented_mm2", {a.unrepresented[0], a.unrepresented[1]}},
+            {"paper_mm2", a.paper}};
+  if (with_seen) j["seen_mm2"] = {a.seen[0], a.seen[1]};
+  return j;
+}
+
+CoverageAreas read_areas(const Reader& r, const json& j, const std::string& where, bool& seen_recorded) {
+  CoverageAreas a;
+  auto pair = [&](const char* key, double* values) {
+    const std::string name = where + "." + key;
+    const json& two = r.array(r.member(j, where, key), name);
+    if (two.size() != 2) r.fail(name, "expected two numbers, one per state");
+    for (size_t s = 0; s < 2; ++s) values[s] = r.number(two[s], at(name, s));
+  };
+  pair("redundant_mm2", a.redundant);
+  pair("unrepresented_mm2", a.unrepresented);
+  if (j.contains("seen_mm2"))
+    pair("seen_mm2", a.seen);
+  else
+    seen_recorded = false;
+  a.paper = r.number(r.member(j, where, "paper_mm2"), where + ".paper_mm2");
+  return a;
+}
+
+json refinement_to_json(const RefinementReport& report) {
+  json kept = json::array();
+  for (const KeptWhole& k : report.kept_whole) kept.push_back({{"patch", k.patch}, {"why", k.why}});
+  json j = {{"before", areas_to_json(report.before, report.seen_recorded)},
+            {"after", areas_to_json(report.after, report.seen_recorded)},
+            {"cropped_patches", report.cropped_patches},
+            {"removed_mm2", report.removed_mm2}};
+  if (report.kept_whole_recorded) j["kept_whole"] = kept;
+  if (report.energy) j["energy"] = energy_to_json(*report.energy);
+  return j;
+}
+
+RefinementReport read_refinement(const Reader& r, const json& j, size_t patches) {
+  RefinementReport report;
+  report.before = read_areas(r, r.member(j, "refinement", "before"), "refinement.before", report.seen_recorded);
+  report.after = read_areas(r, r.member(j, "refinement", "after"), "refinement.after", report.seen_recorded);
+  const json& cropped = r.array(r.member(j, "refinement", "cropped_patches"), "refinement.cropped_patches");
+  for (size_t i = 0; i < cropped.size(); ++i)
+    report.cropped_patches.push_back(
+        r.integer(cropped[i], at("refinement.cropped_patches", i), 0, static_cast<long long>(patches) - 1));
+  report.kept_whole_recorded = j.contains("kept_whole");
+  if (report.kept_whole_recorded) {
+    const json& kept = r.array(j["kept_whole"], "refinement.kept_whole");
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const std::string where = at("refinement.kept_whole", i);
+      KeptWhole k;
+      k.patch = r.integer(r.member(kept[i], where, "patch"), where + ".patch", 0, static_cast<long long>(patches) - 1);
+      k.why = r.text(r.member(kept[i], where, "why"), where + ".why");
+      report.kept_whole.push_back(std::move(k));
+    }
+  }
+  report.removed_mm2 = r.number(r.member(j, "refinement", "removed_mm2"), "refinement.removed_mm2");
+  if (j.contains("energy")) report.energy = read_energy(r, j["energy"], "refinement.energy");
+  return report;
+}
+
 }  // namespace
 
 json to_json(const Design& d) {
@@ -429,10 +585,16 @@ json to_json(const Design& d) {
     j["motion"] = {{"t", d.motion.t}, {"poses", poses}};
   }
   if (d.energy) j["energy"] = energy_to_json(*d.energy);
-  if (!d.alternatives.empty()) j["alternatives"] = d.alternatives;
-  if (!d.textures.empty()) j["textures"] = d.textures;
+  if (!d.alternatives.empty()) {
+    json& alternatives = j["alternatives"] = json::array();
+    for (const Alternative& a : d.alternatives) alternatives.push_back(alternative_to_json(a));
+  }
+  if (!d.textures.empty()) {
+    json& textures = j["textures"] = json::array();
+    for (const TextureFile& t : d.textures) textures.push_back(texture_to_json(t));
+  }
   if (!d.outlines.empty()) j["outlines"] = outlines_to_json(d.outlines);
-  if (!d.refinement.empty()) j["refinement"] = d.refinement;
+  if (d.refinement) j["refinement"] = refinement_to_json(*d.refinement);
   if (d.solve) j["solve"] = solve_to_json(*d.solve);
   if (d.fidelity) j["fidelity"] = to_json(*d.fidelity);
   return j;
@@ -476,20 +638,7 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
     r.fail("linkage_tree", e.what());
   }
   if (j.contains("outlines")) {
-    const json& outlines = r.array(j["outlines"], "outlines");
-    for (size_t i = 0; i < outlines.size(); ++i) {
-      const std::string where = at("outlines", i);
-      const int patch = r.integer(r.member(outlines[i], where, "patch"), where + ".patch", 0,
-                                  static_cast<long long>(d.mechanism.patches.size()) - 1);
-      if (d.outlines.count(patch)) r.fail(where + ".patch", "patch " + std::to_string(patch) + " has two outlines");
-      const json& polygon = r.array(r.member(outlines[i], where, "polygon"), where + ".polygon");
-      constexpr size_t kMaxOutlineVertices = 100000;
-      if (polygon.size() > kMaxOutlineVertices)
-        r.fail(where + ".polygon", "has " + std::to_string(polygon.size()) + " vertices; at most " +
-                                       std::to_string(kMaxOutlineVertices));
-      Polygon2& outline = d.outlines[patch];
-      for (size_t k = 0; k < polygon.size(); ++k) outline.push_back(r.vec2(polygon[k], at(where + ".polygon", k)));
-    }
+    d.outlines = read_outlines(r, j["outlines"], "outlines", d.mechanism.patches.size());
     try {
       apply_outlines(d.mechanism, d.outlines);
     } catch (const Error& e) {
@@ -498,65 +647,27 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
   }
   if (j.contains("refinement")) {
     if (!j["refinement"].is_object()) r.fail("refinement", "expected an object");
-    d.refinement = j["refinement"];
+    // An empty report is none (it was never written).
+    if (!j["refinement"].empty()) d.refinement = read_refinement(r, j["refinement"], d.mechanism.patches.size());
   }
   if (derived == Derived::Verify) {
     if (j.contains("patches")) check_patches(r, j["patches"], d.mechanism);
     check_joints(r, j, d.mechanism);
     if (j.contains("motion")) d.motion = read_motion(r, j["motion"], d.mechanism);
   }
-  if (j.contains("energy")) {
-    const json& e = j["energy"];
-    EnergyTerms terms;
-    terms.E = r.number(r.member(e, "energy", "E"), "energy.E");
-    terms.Ec = r.number(r.member(e, "energy", "Ec"), "energy.Ec");
-    terms.Ea = r.number(r.member(e, "energy", "Ea"), "energy.Ea");
-    terms.Ef = r.number(r.member(e, "energy", "Ef"), "energy.Ef");
-    const json& free = r.member(e, "energy", "collision_free");
-    if (!free.is_boolean()) r.fail("energy.collision_free", "expected true or false");
-    terms.collision_free = free.get<bool>();
-    // Designs from before the search ranked by anything but E.
-    terms.objective = e.contains("objective") ? r.number(e["objective"], "energy.objective") : terms.E;
-    if (e.contains("seen_iou")) {
-      const json& pair = r.array(e["seen_iou"], "energy.seen_iou");
-      if (pair.size() != 2) r.fail("energy.seen_iou", "expected two numbers, one per state");
-      for (size_t s = 0; s < 2; ++s) terms.seen_iou[s] = r.number(pair[s], at("energy.seen_iou", s));
-    }
-    for (const auto& [key, values] : {std::pair{"redundant", terms.redundant}, std::pair{"unrepresented", terms.unrepresented}}) {
-      if (!e.contains(key)) continue;
-      const json& pair = r.array(e[key], std::string("energy.") + key);
-      if (pair.size() != 2) r.fail(std::string("energy.") + key, "expected two numbers, one per state");
-      for (size_t s = 0; s < 2; ++s) values[s] = r.number(pair[s], at(std::string("energy.") + key, s));
-    }
-    d.energy = terms;
+  if (j.contains("energy")) d.energy = read_energy(r, j["energy"], "energy");
+  if (j.contains("alternatives")) {
+    const json& alternatives = r.array(j["alternatives"], "alternatives");
+    for (size_t i = 0; i < alternatives.size(); ++i)
+      d.alternatives.push_back(read_alternative(r, alternatives[i], at("alternatives", i)));
   }
-  if (j.contains("alternatives")) d.alternatives = r.array(j["alternatives"], "alternatives");
   if (j.contains("textures")) {
     const json& textures = r.array(j["textures"], "textures");
-    for (size_t i = 0; i < textures.size(); ++i) {
-      const std::string where = at("textures", i);
-      const json& patch_id = r.member(textures[i], where, "patch");  // null: the page
-      if (!patch_id.is_null()) r.integer(patch_id, where + ".patch", 0, static_cast<long long>(d.mechanism.patches.size()) - 1);
-      const std::string face = r.text(r.member(textures[i], where, "face"), where + ".face");
-      if (face != "front" && face != "back") r.fail(where + ".face", "must be \"front\" or \"back\"");
-      r.text(r.member(textures[i], where, "path"), where + ".path");
-      const Vec2 size = r.vec2(r.member(textures[i], where, "size"), where + ".size");
-      if (size.x() <= 0 || size.y() <= 0) r.fail(where + ".size", "must be positive");
-      const Vec2 corner = r.vec2(r.member(textures[i], where, "origin"), where + ".origin");
-      if ((corner + Vec2(size.x(), -size.y())).cwiseAbs().maxCoeff() > kMaxDesignCoordinateMm)
-        r.fail(where + ".size", "reaches past " + std::to_string(static_cast<int>(kMaxDesignCoordinateMm)) +
-                                    " mm from the page centre");
-    }
-    d.textures = textures;
+    for (size_t i = 0; i < textures.size(); ++i)
+      d.textures.push_back(read_texture(r, textures[i], at("textures", i), d.mechanism.patches.size()));
   }
   if (j.contains("solve")) d.solve = read_solve_summary(r, j["solve"]);
-  if (j.contains("fidelity")) {
-    try {
-      d.fidelity = fidelity_from_json(j["fidelity"], "fidelity");
-    } catch (const Error& e) {
-      throw Error(origin + ": " + e.what());
-    }
-  }
+  if (j.contains("fidelity")) d.fidelity = read_fidelity(r, j["fidelity"], "fidelity");
   return d;
 }
 

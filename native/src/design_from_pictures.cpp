@@ -31,8 +31,8 @@ Finished finish(const Solution& solution, const Design& common, const Pattern& s
   if (options.refine) {
     const RefinementReport report = refine(design, source, target, options.refinement);
     if (!report.cropped_patches.empty())
-      design.refinement["energy"] =
-          energy_to_json(EnergyModel(source, target, final_energy_options(options.solve)).evaluate(design.mechanism));
+      design.refinement->energy =
+          EnergyModel(source, target, final_energy_options(options.solve)).evaluate(design.mechanism);
   }
   design.fidelity = fidelity(design.mechanism, source, target);
   // The fast preset ranks by what is seen once refined (the Seen objective
@@ -92,12 +92,8 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   Design design = std::move(finished.front().design);
   for (size_t i = 1; i < finished.size(); ++i) {
     const Design& alternative = finished[i].design;
-    nlohmann::json entry = {{"energy", energy_to_json(*alternative.energy)},
-                            {"configuration", finished[i].solution->configuration.describe()},
-                            {"linkage_tree", tree_to_json(alternative.tree)},
-                            {"fidelity", to_json(*alternative.fidelity)}};
-    if (!alternative.outlines.empty()) entry["outlines"] = outlines_to_json(alternative.outlines);
-    design.alternatives.push_back(std::move(entry));
+    design.alternatives.push_back(Alternative{*alternative.energy, finished[i].solution->configuration.describe(),
+                                              alternative.tree, alternative.outlines, alternative.fidelity});
   }
   const SolveStats& stats = result.stats;
   SolveSummary& summary = design.solve.emplace();

@@ -11,12 +11,8 @@ namespace popup {
 
 namespace {
 
-nlohmann::json texture_entry(const FaceTexture& f, const std::string& path) {
-  return {{"patch", f.patch < 0 ? nlohmann::json(nullptr) : nlohmann::json(f.patch)},
-          {"face", f.face > 0 ? "front" : "back"},
-          {"path", path},
-          {"origin", {f.origin_mm.x(), f.origin_mm.y()}},
-          {"size", {f.image.cols * f.mm_per_px, f.image.rows * f.mm_per_px}}};
+TextureFile texture_entry(const FaceTexture& f, const std::string& path) {
+  return {f.patch, f.face, path, f.origin_mm, Vec2(f.image.cols * f.mm_per_px, f.image.rows * f.mm_per_px)};
 }
 
 }  // namespace
@@ -44,7 +40,7 @@ PaintedDesign paint_design_file(const std::string& design_path, const std::strin
     write_output_file((folder / name).string(), "texture", std::string(png.begin(), png.end()));
     design.textures.push_back(texture_entry(f, folder_name + "/" + name));
   };
-  design.textures = nlohmann::json::array();
+  design.textures.clear();
   for (const FaceTexture& f : faces)
     write(f, "patch" + std::to_string(f.patch) + (f.face > 0 ? "_front.png" : "_back.png"));
   write(paint_page(design.mechanism, source, target, design.page_width_mm, design.page_height_mm, options),

@@ -489,24 +489,8 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     report.cropped_patches.push_back(id);
   }
   report.after = coverage_areas(design.mechanism, source, target);
-  design.refinement = to_json(report);
+  design.refinement = report;
   return report;
-}
-
-nlohmann::json to_json(const RefinementReport& report) {
-  auto areas = [](const CoverageAreas& a) {
-    return nlohmann::json{{"redundant_mm2", {a.redundant[0], a.redundant[1]}},
-                          {"unrepresented_mm2", {a.unrepresented[0], a.unrepresented[1]}},
-                          {"seen_mm2", {a.seen[0], a.seen[1]}},
-                          {"paper_mm2", a.paper}};
-  };
-  nlohmann::json kept = nlohmann::json::array();
-  for (const KeptWhole& k : report.kept_whole) kept.push_back({{"patch", k.patch}, {"why", k.why}});
-  return {{"before", areas(report.before)},
-          {"after", areas(report.after)},
-          {"cropped_patches", report.cropped_patches},
-          {"kept_whole", kept},
-          {"removed_mm2", report.removed_mm2}};
 }
 
 }  // namespace popup

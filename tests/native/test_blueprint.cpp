@@ -663,11 +663,9 @@ TEST(Blueprint, TexturesResolveBesideTheDesignAndTabsShowTheFaceTheyCover) {
   Design design = testing::example("pm_on_pm_opposite");
   for (const Patch& p : design.mechanism.patches)
     for (const char* face : {"front", "back"})
-      design.textures.push_back({{"patch", p.id},
-                                 {"face", face},
-                                 {"path", "t/" + std::to_string(p.id) + face + ".png"},
-                                 {"origin", {-100, 100}},
-                                 {"size", {200, 200}}});
+      design.textures.push_back(TextureFile{p.id, std::string(face) == "front" ? 1 : -1,
+                                            "t/" + std::to_string(p.id) + face + ".png", Vec2(-100, 100),
+                                            Vec2(200, 200)});
   BlueprintOptions options;
   options.texture_directory = "designs";
   const Blueprint bp = layout_blueprint(design, options);

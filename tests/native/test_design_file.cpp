@@ -2,6 +2,7 @@
 // message saying what is wrong and where.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "popup/error.h"
@@ -273,6 +274,76 @@ TEST(DesignFile, MadeWithAndSolveSummaryReadBackAsWritten) {
   bad["solve"]["timed_out"] = "no";
   EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("solve.timed_out: expected true or false"),
             std::string::npos);
+}
+
+}  // namespace
+}  // namespace popup
+
+namespace popup {
+namespace {
+
+// The alternatives, textures and refinement are typed too: every design
+// stored in the repository (solved, painted, refined, some from before the
+// seen areas were recorded) reads, and writes them back as it holds them.
+TEST(DesignFile, StoredDesignsWriteBackTheirAlternativesTexturesAndRefinement) {
+  namespace fs = std::filesystem;
+  int designs = 0, alternatives = 0, textures = 0, refined = 0;
+  for (const char* folder : {"/tests/fixtures/designs", "/blend_samples"})
+    for (const auto& entry : fs::recursive_directory_iterator(std::string(POPUP_SOURCE_DIR) + folder)) {
+      if (entry.path().extension() != ".json") continue;
+      std::ifstream in(entry.path());
+      const json raw = json::parse(in, nullptr, false);
+      if (!raw.is_object() || raw.value("format", "") != "popup-book/design") continue;
+      Design design;
+      try {
+        design = read_design(entry.path().string(), Derived::Recompute);
+      } catch (const Error& e) {
+        // Fixtures of designs refused for their geometry (test_blueprint.cpp).
+        EXPECT_NE(std::string(e.what()).find(": linkage_tree: "), std::string::npos) << e.what();
+        continue;
+      }
+      ++designs;
+      const json written = to_json(design);
+      for (const char* key : {"alternatives", "textures", "refinement"}) {
+        EXPECT_EQ(written.contains(key), raw.contains(key)) << entry.path() << " " << key;
+        if (raw.contains(key)) {
+          EXPECT_EQ(written[key], raw[key]) << entry.path() << " " << key;
+        }
+      }
+      alternatives += raw.contains("alternatives");
+      textures += raw.contains("textures");
+      refined += raw.contains("refinement");
+    }
+  EXPECT_GT(designs, 20);
+  EXPECT_GT(alternatives, 0);
+  EXPECT_GT(textures, 0);
+  EXPECT_GT(refined, 0);
+}
+
+TEST(DesignFile, BadAlternativesTexturesAndRefinementAreRefusedWithTheirPlace) {
+  const std::string path = std::string(POPUP_SOURCE_DIR) + "/blend_samples/car_to_robot/design.json";
+  std::ifstream in(path);
+  const json raw = json::parse(in);
+  ASSERT_TRUE(raw.contains("alternatives") && raw.contains("refinement"));
+  json bad = raw;
+  bad["alternatives"][0]["energy"].erase("Ec");
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("alternatives[0].energy: missing \"Ec\""),
+            std::string::npos);
+  bad = raw;
+  bad["alternatives"][0]["linkage_tree"]["nodes"] = 3;
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("alternatives[0].linkage_tree.nodes"),
+            std::string::npos);
+  bad = raw;
+  bad["refinement"]["cropped_patches"] = {999};
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("refinement.cropped_patches[0]"),
+            std::string::npos);
+  bad = raw;
+  bad["refinement"]["kept_whole"] = {{{"patch", 0}}};
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("refinement.kept_whole[0]: missing \"why\""),
+            std::string::npos);
+  bad = raw;
+  bad["textures"] = {{{"patch", nullptr}, {"face", "side"}, {"path", "p.png"}, {"origin", {0, 0}}, {"size", {1, 1}}}};
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("textures[0].face"), std::string::npos);
 }
 
 }  // namespace

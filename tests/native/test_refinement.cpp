@@ -126,7 +126,8 @@ TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
   const Design back = read_design(path);
   EXPECT_EQ(back.outlines.size(), 4u);
   EXPECT_NEAR(area(back.mechanism.patches[2].polygon), area(m.patches[2].polygon), 1e-9);
-  EXPECT_EQ(back.refinement["cropped_patches"].size(), 4u);
+  ASSERT_TRUE(back.refinement.has_value());
+  EXPECT_EQ(back.refinement->cropped_patches.size(), 4u);
 }
 
 TEST(Refinement, HiddenPaperIsCutAndWhatIsSeenStays) {

@@ -40,6 +40,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -98,6 +99,46 @@ struct SolveSummary {
   bool timed_out = false;
 };
 
+// A ranked alternative to the design ("alternatives"), as the search
+// returned it once simulated, refined and measured.
+struct Alternative {
+  EnergyTerms energy;  // the search's, like the design's
+  std::string configuration;  // Configuration::describe()
+  LinkageTree tree;
+  Outlines outlines;  // its refined patches
+  std::optional<Fidelity> fidelity;
+};
+
+// One face's texture ("textures"), written by `popup-book paint`.
+struct TextureFile {
+  int patch = -1;  // -1 (null in the file): the page under the pop-up, in page coordinates
+  int face = 1;    // 1 the front ("front"), -1 the back ("back")
+  std::string path;  // relative to the design file
+  Vec2 origin_mm = Vec2::Zero();  // the image's top-left corner in the patch's flat frame
+  Vec2 size_mm = Vec2::Zero();
+};
+
+// A patch whose cut refinement undid, and why.
+struct KeptWhole {
+  int patch = -1;
+  std::string why;
+};
+
+// What refinement did ("refinement", refinement.h).
+struct RefinementReport {
+  CoverageAreas before, after;
+  // Designs refined before the seen areas and the cuts undone were recorded
+  // lack them: they are not written back as zeros and an empty list.
+  bool seen_recorded = true;
+  bool kept_whole_recorded = true;
+  std::vector<int> cropped_patches;
+  std::vector<KeptWhole> kept_whole;  // cuts undone, each for its patch alone
+  double removed_mm2 = 0.0;
+  // The refined patches' own energy ("energy"), where refinement cut any;
+  // the design's stays the search's (design_from_pictures.h says why).
+  std::optional<EnergyTerms> energy;
+};
+
 struct Design {
   double page_width_mm = 210.0;
   double page_height_mm = 210.0;
@@ -107,19 +148,13 @@ struct Design {
   Mechanism mechanism;
   Motion motion;  // empty until simulated
   std::optional<EnergyTerms> energy;
-  // Written by the optimiser and kept as they are: the ranked alternatives
-  // ([{energy, configuration, linkage_tree, outlines, fidelity}]).
-  nlohmann::json alternatives = nlohmann::json::array();
+  std::vector<Alternative> alternatives;  // ranked after the design
   std::optional<SolveSummary> solve;
-  // Written by `popup-book paint`: one entry per face, {patch, face
-  // "front"|"back", path (relative to the design file), origin [x, y] (the
-  // image's top-left corner in the patch's flat frame, mm), size [w, h] mm},
-  // and one for the page under the pop-up (patch null, page coordinates).
-  nlohmann::json textures = nlohmann::json::array();
+  // One per face, and one for the page under the pop-up.
+  std::vector<TextureFile> textures;
   // Outlines replacing the tree's for some patches; applied to `mechanism`.
   Outlines outlines;
-  // What refinement did (refinement.h), kept as written.
-  nlohmann::json refinement = nlohmann::json::object();
+  std::optional<RefinementReport> refinement;  // once refined
   // What a reader sees of each flat state (fidelity.h), for the patches as
   // they are (refined ones included).
   std::optional<Fidelity> fidelity;

@@ -51,25 +51,10 @@ struct RefineOptions {
   double min_glue_mm2 = 40.0;   // a glued piece keeps at least this much of its overlap
 };
 
-// A patch whose cut was undone, and why.
-struct KeptWhole {
-  int patch = -1;
-  std::string why;
-};
-
-struct RefinementReport {
-  CoverageAreas before, after;
-  std::vector<int> cropped_patches;
-  std::vector<KeptWhole> kept_whole;  // cuts undone, each for its patch alone
-  double removed_mm2 = 0.0;
-};
-
 // Refines `design` in place: sets design.outlines and the mechanism's
-// polygons, design.refinement (the report as JSON) and returns the report.
+// polygons, design.refinement (the report, design_file.h) and returns it.
 // The patterns must be placed as the design's (place_on_page).
 RefinementReport refine(Design& design, const Pattern& source, const Pattern& target,
                         const RefineOptions& options = {});
-
-nlohmann::json to_json(const RefinementReport& report);
 
 }  // namespace popup
