@@ -41,11 +41,12 @@ pkg_check_modules(CLIPPER REQUIRED IMPORTED_TARGET polyclipping)
 # Our own code compiles without warnings; third-party headers are SYSTEM.
 set(POPUP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
-file(GLOB POPUP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src/*.cpp)
+# native/src is grouped by domain: model, search, fabrication, io, pipeline.
+file(GLOB POPUP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/src/*/*.cpp)
 add_library(popup_core STATIC ${POPUP_SOURCES})
 target_include_directories(popup_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/include)
-# native/src holds the headers no front end includes (worker_pool.h, exact_polygons.h): for the
-# library itself, its GPU code and the tests only.
+# native/src holds the headers no front end includes (search/worker_pool.h, model/exact_polygons.h):
+# for the library itself, its GPU code and the tests only.
 target_include_directories(popup_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/native/src)
 target_include_directories(popup_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(popup_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json PRIVATE CGAL::CGAL PkgConfig::CAIRO PkgConfig::CLIPPER)

@@ -17,7 +17,7 @@
 #include "popup/error.h"
 #include "popup/pattern.h"
 #include "popup/solver.h"
-#include "worker_pool.h"
+#include "search/worker_pool.h"
 
 namespace {
 

@@ -23,7 +23,7 @@
 
 #include "popup/gpu_evaluation.h"
 #include "popup/solver.h"
-#include "worker_pool.h"
+#include "search/worker_pool.h"
 
 namespace popup::gpu_check {
 

@@ -6,12 +6,12 @@
 #include <optional>
 #include <stdexcept>
 
-#include "collision_pairs.h"
+#include "model/collision_pairs.h"
 #include "kernels.h"
 #include "popup/collision.h"
 #include "popup/error.h"
 #include "popup/motion.h"
-#include "worker_pool.h"
+#include "search/worker_pool.h"
 
 namespace popup {
 

@@ -43,7 +43,7 @@ enum class Preset { Fast, Paper };
 const char* to_string(Preset preset);
 Preset preset_from_string(const std::string& name);  // throws popup::Error
 
-// The fast preset's search (its strategy is native/src/fast_growth.h): the
+// The fast preset's search (its strategy is native/src/search/fast_growth.h): the
 // effort it spends, and the size and step of each evolution strategy it
 // runs. A step is the standard deviation of a gene's change (genes lie in
 // 0..1); a population is the strategy's lambda.
@@ -83,7 +83,7 @@ struct FastGrowthOptions {
 };
 
 // The paper preset's genetic algorithm (section 4.2.2; its strategy is
-// native/src/paper_genetic_algorithm.h), with the published rates.
+// native/src/search/paper_genetic_algorithm.h), with the published rates.
 struct PaperGaOptions {
   int runs = 10;
   int generations = 50;

@@ -1,6 +1,6 @@
 // The blueprint's assembly (paper section 4.5, and blueprint.h): the order
 // in which the pieces can be put on, and the printed instructions, in that
-// order, split into pages. Private to native/src/blueprint*.
+// order, split into pages. Private to native/src/fabrication/blueprint*.
 #pragma once
 
 #include <vector>

@@ -2,7 +2,7 @@
 // glue tab for each hinge, a glued area or a flat tab for each glued patch,
 // through a slit for an opposite linkage, and the slits the slide patches
 // pass through; hinges with no room for a tab are taped. Private to
-// native/src/blueprint*.
+// native/src/fabrication/blueprint*.
 #pragma once
 
 #include <optional>

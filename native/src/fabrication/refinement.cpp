@@ -7,7 +7,7 @@
 #include <iterator>
 #include <list>
 
-#include "exact_polygons.h"
+#include "model/exact_polygons.h"
 #include "popup/design_check.h"
 #include "popup/error.h"
 #include "popup/flat_state.h"

@@ -1,5 +1,5 @@
 // Packing the blueprint's pieces onto sheets by their shapes, not their
-// boxes. Private to native/src/blueprint*.
+// boxes. Private to native/src/fabrication/blueprint*.
 #pragma once
 
 #include <vector>

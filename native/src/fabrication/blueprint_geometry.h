@@ -1,6 +1,6 @@
 // The plane geometry the blueprint's stages share (joints, pieces, packing,
 // assembly): maps of the flat layout onto the sheet, segment and polygon
-// predicates, and moving a whole piece. Private to native/src/blueprint*.
+// predicates, and moving a whole piece. Private to native/src/fabrication/blueprint*.
 #pragma once
 
 #include <string>

@@ -2,7 +2,7 @@
 // them): each patch as printed paper, its front and reverse folded on a
 // free edge (or apart, or one layer for duplex), with its tabs, glue marks,
 // folds, slits and the outline to cut, turned to its smallest box. Private
-// to native/src/blueprint*.
+// to native/src/fabrication/blueprint*.
 #pragma once
 
 #include <string>
