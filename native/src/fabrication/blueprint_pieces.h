@@ -2,14 +2,14 @@
 // them): each patch as printed paper, its front and reverse folded on a
 // free edge (or apart, or one layer for duplex), with its tabs, glue marks,
 // folds, slits and the outline to cut, turned to its smallest box. Private
-// to native/src/blueprint*.
+// to native/src/fabrication/blueprint*.
 #pragma once
 
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "blueprint_joints.h"
+#include "popup/design_file.h"
 
 namespace popup::blueprint_detail {
 
@@ -46,6 +46,6 @@ class PieceMaker {
 
 // The design's painted textures (paths relative to `directory`) onto the
 // piece's faces, and onto its tabs those of the faces they cover.
-void attach_textures(Piece& piece, const nlohmann::json& textures, const std::string& directory);
+void attach_textures(Piece& piece, const std::vector<TextureFile>& textures, const std::string& directory);
 
 }  // namespace popup::blueprint_detail
