@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "blueprint_geometry.h"
-#include "blueprint_packing.h"
+#include "fabrication/blueprint_geometry.h"
+#include "fabrication/blueprint_packing.h"
 #include "popup/blueprint.h"
 #include "popup/design_file.h"
 #include "support.h"
