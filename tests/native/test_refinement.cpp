@@ -269,18 +269,25 @@ TEST(Refinement, LeavesNoStripNarrowerThanAKnifeCuts) {
   }
 }
 
-TEST(Refinement, CutsEveryPatchOfASolvedDesign) {
-  // A solved balloon-to-rocket design, unrefined. Snapping the cut outlines
-  // onto their patches once folded a vertex back past its neighbour by a
-  // fraction of a micrometre; three patches were then kept whole as
-  // "crossing themselves", 844 mm^2 of redundant paper among them.
+// A solved balloon-to-rocket design, unrefined, and its pictures.
+struct SolvedBalloonRocket {
   Design design = read_design(fixture_path("refine_folded_spike"), Derived::Recompute);
-  simulate(design);
-  const std::string pictures = std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/";
-  Pattern source = load_pattern(pictures + "balloon.png");
-  Pattern target = load_pattern(pictures + "rocket.png");
-  place_on_page(source, target);
-  const RefinementReport report = refine(design, source, target);
+  Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/balloon.png");
+  Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/rocket.png");
+  SolvedBalloonRocket() {
+    simulate(design);
+    place_on_page(source, target);
+  }
+};
+
+TEST(Refinement, CutsEveryPatchOfASolvedDesign) {
+  // Snapping the cut outlines onto their patches once folded a vertex back
+  // past its neighbour by a fraction of a micrometre; three patches were
+  // then kept whole as "crossing themselves", 844 mm^2 of redundant paper
+  // among them.
+  SolvedBalloonRocket solved;
+  Design& design = solved.design;
+  const RefinementReport report = refine(design, solved.source, solved.target);
   for (const auto& kept : report.kept_whole) ADD_FAILURE() << "kept whole: " << kept.why;
   EXPECT_GE(report.cropped_patches.size(), 8u);
   EXPECT_LT(report.after.redundant[1], 0.8 * report.before.redundant[1]);
@@ -355,15 +362,11 @@ TEST(Refinement, LeavesNoSliverOnASolvedDesign) {
   // What the reader sees and the glue are cut to what a knife can follow:
   // no part of a cut patch is narrower, but along its hinges and slits (that
   // paper is kept whole, and a hinge may end in a sharp corner).
-  Design design = read_design(fixture_path("refine_folded_spike"), Derived::Recompute);
-  simulate(design);
-  const std::string pictures = std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/";
-  Pattern source = load_pattern(pictures + "balloon.png");
-  Pattern target = load_pattern(pictures + "rocket.png");
-  place_on_page(source, target);
+  SolvedBalloonRocket solved;
+  Design& design = solved.design;
   const Mechanism whole = design.mechanism;
   const RefineOptions options;
-  const RefinementReport report = refine(design, source, target, options);
+  const RefinementReport report = refine(design, solved.source, solved.target, options);
   ASSERT_GE(report.cropped_patches.size(), 8u);
   for (int id : report.cropped_patches) {
     const Patch& cut = design.mechanism.patches[static_cast<size_t>(id)];
