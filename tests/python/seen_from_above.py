@@ -14,6 +14,11 @@ import numpy as np
 
 def read_png_alpha(path):
     """The alpha channel of an 8-bit RGBA, non-interlaced PNG, rows top first."""
+    return read_png_rgba(path)[:, :, 3]
+
+
+def read_png_rgba(path):
+    """An 8-bit RGBA, non-interlaced PNG as a height x width x 4 array, rows top first."""
     data = pathlib.Path(path).read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path}: not a PNG"
     pos, idat, header = 8, b"", None
@@ -51,7 +56,7 @@ def read_png_alpha(path):
                     predictor = left if pa <= pb and pa <= pc else (up if pb <= pc else corner)
                 out[x] = (line[x] + predictor) & 255
             rows[y] = out
-    return rows.reshape(height, width, 4)[:, :, 3].astype(np.uint8)
+    return rows.reshape(height, width, 4).astype(np.uint8)
 
 
 def inside_polygon(polygon, xs, ys):
