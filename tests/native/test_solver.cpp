@@ -5,6 +5,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <functional>
+
 #include "popup/error.h"
 #include "popup/solver.h"
 #include "support.h"
@@ -209,6 +211,48 @@ TEST(SearchSpace, RandomGenesMostlyDecodeIntoValidDesigns) {
     }
     EXPECT_GT(valid, 60) << to_string(root);
   }
+}
+
+// An EP aimed by a gain reaches out where the gain pays and stays small
+// where it costs: measured on the decoded patch, as the share of its area on
+// each side of a line through its host's middle.
+TEST(SearchSpace, AimedExtendedPatchesReachWhereTheGainPays) {
+  SearchSpace space;
+  space.size_mm = 150.0;
+  Configuration c;
+  c.nodes.push_back(NodeSpec{NodeType::PM, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+  // A PM across the page's middle, each hinge from 0.2 to 0.8 of its range.
+  std::vector<double> root{0.1, 0.5, 0.5, 0.5};
+  for (int k = 0; k < 4; ++k) root.insert(root.end(), {0.2, 0.8});
+  const Mechanism layout = build_mechanism(decode(c, root, space));
+  const NodeSpec ep{NodeType::EP, 0, LinkageKind::Extended, 0, 1, 0, false, 6};
+  c.nodes.push_back(ep);
+  auto decoded = [&](const std::function<double(const Vec2&)>& gain) {
+    std::vector<double> genes = root;
+    const std::vector<double> aimed = aimed_extended_genes(ep, layout, gain);
+    EXPECT_EQ(static_cast<int>(aimed.size()), gene_count(ep));
+    genes.insert(genes.end(), aimed.begin(), aimed.end());
+    const Mechanism m = build_mechanism(decode(c, genes, space));
+    for (const Patch& p : m.patches)
+      if (p.role == PatchRole::Extended) return p.polygon;
+    ADD_FAILURE() << "no extended patch";
+    return Polygon2{};
+  };
+  const double smallest = std::abs(signed_area(decoded([](const Vec2&) { return -1.0; })));
+  const Polygon2 whole = decoded([](const Vec2&) { return 1.0; });
+  EXPECT_GT(std::abs(signed_area(whole)), 10.0 * smallest);
+  // Pays only right of the vertical line through the widest EP's centre.
+  const double middle = centroid(whole).x();
+  const Polygon2 right = decoded([&](const Vec2& p) { return p.x() > middle ? 1.0 : -1.0; });
+  double box[4] = {1e300, 1e300, -1e300, -1e300};
+  for (const Vec2& v : right)
+    box[0] = std::min(box[0], v.x()), box[1] = std::min(box[1], v.y()), box[2] = std::max(box[2], v.x()),
+    box[3] = std::max(box[3], v.y());
+  long on_right = 0, on_left = 0;
+  for (double x = box[0]; x <= box[2]; x += 0.25)
+    for (double y = box[1]; y <= box[3]; y += 0.25)
+      if (contains(right, Vec2(x, y))) ++(x > middle ? on_right : on_left);
+  EXPECT_GT(on_right, 4 * on_left);
 }
 
 TEST(SearchSpace, ExpansionsRespectTheLimitsAndTheLinkageRules) {

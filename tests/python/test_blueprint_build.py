@@ -3,6 +3,7 @@ from what is printed (the SVG's paths and texts, the PDF's text), not from
 the layout: no glue over a slit, no text under 2 mm, tabs that name the piece
 they go onto, steps numbered in the order they are done; and a design that
 swings below its page is built free-standing."""
+import json
 import math
 import re
 import subprocess
@@ -26,8 +27,10 @@ def laid_out(cli, tmp_path_factory):
     out = tmp_path_factory.mktemp("built")
     design = out / "balloon-rocket.json"
     solved = subprocess.run([cli, "solve", str(PICTURES / "balloon.png"), str(PICTURES / "rocket.png"), "-o", str(design),
-                             "--seed", "1"], capture_output=True, text=True, timeout=600)
+                             "--seed", "2"], capture_output=True, text=True, timeout=600)
     assert solved.returncode == 0, solved.stderr
+    nodes = json.loads(design.read_text())["linkage_tree"]["nodes"]
+    assert any(n["type"] == "SM" for n in nodes), "these tests need a slide: pick a seed whose design has one"
     pdf, svg = out / "blueprint.pdf", out / "blueprint.svg"
     done = run_cli(cli, "blueprint", design, "-o", pdf, "--svg", svg)
     assert done.returncode == 0, done.stderr

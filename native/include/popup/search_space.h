@@ -7,6 +7,7 @@
 // that most gene vectors give a valid pop-up.
 #pragma once
 
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -51,6 +52,13 @@ struct SearchSpace {
 // Decodes genes into a linkage tree; throws popup::Error when a part the
 // next node hangs on is itself invalid.
 LinkageTree decode(const Configuration& configuration, const std::vector<double>& genes, const SearchSpace& space);
+
+// The genes of an EP (`spec`, whose host is in `layout`, the mechanism it is
+// added to) aimed by a gain over the host's flat frame: each vertex of the
+// star, at its own angle, reaches out as far as the gain summed along its
+// ray is largest (the least radius where nothing pays).
+std::vector<double> aimed_extended_genes(const NodeSpec& spec, const Mechanism& layout,
+                                         const std::function<double(const Vec2&)>& gain);
 
 // Every configuration one node larger than `c` within the limits: an EP on
 // any mechanism patch, a PM or VM on any hinge by each linkage kind that

@@ -13,7 +13,8 @@
 // cut the paper no one needs (energy.h, Objective::Seen), and grows the tree
 // instead of enumerating it: the
 // best root first, then one node at a time, each candidate screened on a
-// few random placements and only the most promising refined by an
+// few placements (random, and for an EP also aimed at the picture no paper
+// shows yet) and only the most promising refined by an
 // evolution strategy over the new node's genes and then over all of them;
 // it stops when no node improves the energy. The screening of all
 // candidates is one batch and the refinements run side by side, so that
@@ -57,8 +58,14 @@ struct FastGrowthOptions {
   int settle_generations = 12;
   double settle_step = 0.05;
   // Every way of growing the tree by one node is screened on this many
-  // random placements of the new node.
+  // placements of the new node.
   int screen_samples = 10;
+  // Of an EP's placements this many are aimed, the rest random: at the
+  // picture no paper shows yet, each at its own price for paper that would
+  // be seen outside the pictures (fast_growth.cpp). On the nine bench pairs
+  // over seeds 1-6, 3 against none: mean IoU 0.788 against 0.785, and the
+  // tenth percentile state 0.61 against 0.59.
+  int aimed_samples = 3;
   long long evaluation_budget = 10000;  // growth stops once this many are spent
   // The best screened ways refined side by side: first the new node's genes
   // alone, broadly, then all genes together, finely.

@@ -1,6 +1,9 @@
 #include "fast_growth.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "popup/flat_state.h"
 
 namespace popup {
 
@@ -12,7 +15,75 @@ std::vector<int> all_genes(const Configuration& c) {
   return k;
 }
 
+// The price of a cell of paper seen outside the pictures, against one of a
+// picture shown, for the k-th aimed placement: 0.5, 1, 2, ...
+double aimed_price(int k) { return 0.5 * std::pow(2.0, k); }
+
 }  // namespace
+
+// The tree as it is, seen from above in both flat states, and where each
+// body's points lie in the transformed one: what a new EP could add.
+struct FastGrowth::SeenNow {
+  Mechanism mechanism;
+  VisibilityRaster rasters[2];
+  std::vector<Pose> end;
+
+  bool uncovered(int state, const Vec2& p, bool& in_frame) const {
+    const VisibilityRaster& r = rasters[state];
+    const int col = static_cast<int>(std::floor((p.x() - r.origin_mm.x()) / r.mm_per_px));
+    const int row = static_cast<int>(std::floor((r.origin_mm.y() - p.y()) / r.mm_per_px));
+    in_frame = col >= 0 && row >= 0 && col < r.width && row < r.height;
+    return in_frame && r.at(col, row) < 0;
+  }
+};
+
+std::optional<FastGrowth::SeenNow> FastGrowth::seen_now(const Candidate& current) const {
+  try {
+    SeenNow seen;
+    seen.mechanism = build_mechanism(decode(current.configuration, current.genes, evaluator_.space()),
+                                     evaluator_.build_options());
+    const EnergyModel& model = evaluator_.model();
+    FlatLayout layouts[2];
+    double cell_area = 0.0;
+    EnergyTerms terms;
+    if (!model.flat_layouts(seen.mechanism, layouts, cell_area, terms)) return std::nullopt;
+    for (int st = 0; st < 2; ++st) seen.rasters[st] = visibility(layouts[st], model.options().raster_mm, model.grid_bounds());
+    seen.end = body_poses(seen.mechanism, 1.0);
+    return seen;
+  } catch (const std::exception&) {
+    return std::nullopt;  // the tree no longer builds: nothing to aim at
+  }
+}
+
+// Each point of the new EP, in its host's flat frame, is worth what it shows
+// of a picture where nothing does yet, less `price` where it would be seen
+// outside the picture; nothing where refinement would cut it (seen inside
+// neither picture) or other paper lies already.
+Genes FastGrowth::aimed_genes(const SeenNow& seen, const NodeSpec& spec, double price) const {
+  const auto host = std::find_if(seen.mechanism.patches.begin(), seen.mechanism.patches.end(), [&](const Patch& p) {
+    return p.node == spec.parent && p.index == spec.host_patch;
+  });
+  if (host == seen.mechanism.patches.end()) return Genes(static_cast<size_t>(gene_count(spec)), 0.5);
+  const EnergyModel& model = evaluator_.model();
+  const Pose& end = seen.end[static_cast<size_t>(host->body)];
+  return aimed_extended_genes(spec, seen.mechanism, [&](const Vec2& q) {
+    const Vec3 moved = end * lift(q);
+    const Vec2 at[2] = {q, Vec2(moved.x(), moved.y())};
+    double gain = 0.0;
+    bool kept = false;
+    for (int st = 0; st < 2; ++st) {
+      bool in_frame = false;
+      if (!seen.uncovered(st, at[st], in_frame)) {
+        if (!in_frame) return -1e3;  // the design would leave the frame
+        continue;
+      }
+      const bool inside = model.inside(st, at[st]);
+      gain += inside ? 1.0 : -price;
+      kept = kept || inside;
+    }
+    return kept ? gain : 0.0;
+  });
+}
 
 FastGrowth::FastGrowth(Evaluator& evaluator, const FastGrowthOptions& options, int max_mechanisms, int max_extended,
                        std::uint64_t seed)
@@ -82,16 +153,20 @@ void FastGrowth::grow(Candidate current) {
   while (evaluator_.evaluations() < options_.evaluation_budget) {
     const std::vector<Configuration> ways = expansions(current.configuration, max_mechanisms_, max_extended_);
     if (ways.empty()) break;
-    // Screen every way of growing the tree by one node on a few random
-    // placements, all in one batch. Growing only matters where it beats
-    // the tree as it is.
+    // Screen every way of growing the tree by one node on a few placements,
+    // all in one batch: random ones, and for an EP first a few aimed at the
+    // picture still bare. Growing only matters where it beats the tree as it is.
     const size_t samples = static_cast<size_t>(options_.screen_samples);
     const double to_beat = current.score.tier == 0 ? current.score.energy : kNoBound;
+    const std::optional<SeenNow> seen = seen_now(current);
     std::vector<Trial> trials;
     for (const Configuration& c : ways)
       for (size_t s = 0; s < samples; ++s) {
         Genes g = current.genes;
-        const Genes extra = random_genes(gene_count(c.nodes.back()));
+        const NodeSpec& added = c.nodes.back();
+        const bool aimed = seen && added.type == NodeType::EP && static_cast<int>(s) < options_.aimed_samples;
+        const Genes extra = aimed ? aimed_genes(*seen, added, aimed_price(static_cast<int>(s)))
+                                  : random_genes(gene_count(added));
         g.insert(g.end(), extra.begin(), extra.end());
         trials.push_back(Trial{&c, std::move(g), to_beat});
       }

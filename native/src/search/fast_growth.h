@@ -1,13 +1,15 @@
 // The fast preset's strategy: the better of the two roots, then the tree
 // grown one node at a time while a node pays for itself and the budget
 // lasts. Each way of growing by one node is screened on a few random
-// placements (all of them one batch); only the most promising are refined
+// placements, an EP also on a few aimed at the picture still bare (all of
+// them one batch); only the most promising are refined
 // by evolution strategies (evolution_strategy.h) over the new node's genes
 // and then over all of them, side by side. The budget is counted, not
 // timed: same seed, same design.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -39,6 +41,10 @@ class FastGrowth {
   Candidate evolve(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
                    int lambda, int generations, double step);
   Genes random_genes(int n);
+  // Aimed placements of a new EP (fast_growth.cpp).
+  struct SeenNow;
+  std::optional<SeenNow> seen_now(const Candidate& current) const;
+  Genes aimed_genes(const SeenNow& seen, const NodeSpec& spec, double price) const;
 };
 
 }  // namespace popup

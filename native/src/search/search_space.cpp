@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "popup/error.h"
@@ -203,28 +204,44 @@ std::vector<double> decode_slide(const NodeSpec& spec, const double* g, double s
 // An EP as a star around the middle of its host, in the host's bilinear
 // coordinates (u along its hinges, v across from the first to the second):
 // it can reach past the host's ends but never across its hinge lines, nor,
-// on a V-fold, past the apex (where the hinge rays end).
-std::vector<double> decode_extended(const NodeSpec& spec, const double* g, const Mechanism& layout) {
-  const int* hinges = kPatchHinges[spec.host_patch - 1];
-  const Hinge& a = hinge_of(layout, spec.parent, hinges[0]);
-  const Hinge& b = hinge_of(layout, spec.parent, hinges[1]);
-  double u_min = -0.5;
-  const FourBar& bar = bar_of(layout, spec.parent);
-  if (bar.type == NodeType::VM) {
-    const Vec2& apex = bar.hinge_lines[0].point;
-    for (const Hinge* h : {&a, &b})
-      u_min = std::max(u_min, -(h->line[0] - apex).norm() / (h->line[1] - h->line[0]).norm() + 0.02);
+// on a V-fold, past the apex (where the hinge rays end). Vertex k lies at
+// angle 2 pi (k + 0.8 (g[2k] - 0.5)) / n and radius 0.15 + 0.85 g[2k + 1].
+class ExtendedFrame {
+ public:
+  ExtendedFrame(const NodeSpec& spec, const Mechanism& layout)
+      : a_(hinge_of(layout, spec.parent, kPatchHinges[spec.host_patch - 1][0])),
+        b_(hinge_of(layout, spec.parent, kPatchHinges[spec.host_patch - 1][1])) {
+    const FourBar& bar = bar_of(layout, spec.parent);
+    if (bar.type == NodeType::VM) {
+      const Vec2& apex = bar.hinge_lines[0].point;
+      for (const Hinge* h : {&a_, &b_})
+        u_min_ = std::max(u_min_, -(h->line[0] - apex).norm() / (h->line[1] - h->line[0]).norm() + 0.02);
+    }
   }
+
+  static constexpr double kMinRadius = 0.15;
+
+  Vec2 at(double angle, double radius) const {
+    const double u = std::max(u_min_, 0.5 + radius * std::cos(angle));
+    const double v = std::clamp(0.5 + 0.5 * radius * std::sin(angle), 0.02, 0.98);
+    const Vec2 pa = a_.line[0] + u * (a_.line[1] - a_.line[0]);
+    const Vec2 pb = b_.line[0] + u * (b_.line[1] - b_.line[0]);
+    return (1.0 - v) * pa + v * pb;
+  }
+
+ private:
+  const Hinge& a_;
+  const Hinge& b_;
+  double u_min_ = -0.5;
+};
+
+std::vector<double> decode_extended(const NodeSpec& spec, const double* g, const Mechanism& layout) {
+  const ExtendedFrame frame(spec, layout);
   std::vector<double> p;
   const int n = spec.ep_vertices;
   for (int k = 0; k < n; ++k) {
     const double angle = 2.0 * kPi * (k + 0.8 * (g[2 * k] - 0.5)) / n;
-    const double radius = 0.15 + 0.85 * g[2 * k + 1];
-    const double u = std::max(u_min, 0.5 + radius * std::cos(angle));
-    const double v = std::clamp(0.5 + 0.5 * radius * std::sin(angle), 0.02, 0.98);
-    const Vec2 pa = a.line[0] + u * (a.line[1] - a.line[0]);
-    const Vec2 pb = b.line[0] + u * (b.line[1] - b.line[0]);
-    const Vec2 q = (1.0 - v) * pa + v * pb;
+    const Vec2 q = frame.at(angle, ExtendedFrame::kMinRadius + (1.0 - ExtendedFrame::kMinRadius) * g[2 * k + 1]);
     p.push_back(q.x());
     p.push_back(q.y());
   }
@@ -273,6 +290,27 @@ LinkageTree decode(const Configuration& c, const std::vector<double>& genes, con
     tree.nodes.push_back(std::move(node));
   }
   return tree;
+}
+
+std::vector<double> aimed_extended_genes(const NodeSpec& spec, const Mechanism& layout,
+                                         const std::function<double(const Vec2&)>& gain) {
+  const ExtendedFrame frame(spec, layout);
+  constexpr int kSteps = 24;
+  const double min_radius = ExtendedFrame::kMinRadius, step = (1.0 - min_radius) / kSteps;
+  std::vector<double> genes;
+  for (int k = 0; k < spec.ep_vertices; ++k) {
+    const double angle = 2.0 * kPi * k / spec.ep_vertices;
+    // The star's sector widens outwards: a point's share grows with its radius.
+    double sum = 0.0, best_sum = 0.0, best = min_radius;
+    for (int i = 1; i <= kSteps; ++i) {
+      const double radius = min_radius + i * step;
+      sum += radius * gain(frame.at(angle, radius - 0.5 * step));
+      if (sum > best_sum) best_sum = sum, best = radius;
+    }
+    genes.push_back(0.5);
+    genes.push_back((best - min_radius) / (1.0 - min_radius));
+  }
+  return genes;
 }
 
 std::vector<Configuration> expansions(const Configuration& c, int max_mechanisms, int max_extended, int ep_vertices) {
