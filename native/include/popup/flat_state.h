@@ -7,6 +7,7 @@
 // same body lie on the face they are glued to.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include "popup/mechanism.h"
@@ -42,6 +43,13 @@ struct VisibilityRaster {
     return {origin_mm.x() + (x + 0.5) * mm_per_px, origin_mm.y() - (y + 0.5) * mm_per_px};
   }
   int at(int x, int y) const { return patch[static_cast<size_t>(y) * width + x]; }
+  // The row-major index of the pixel a page point falls in; -1 outside the raster.
+  long index_at(const Vec2& p) const {
+    const int col = static_cast<int>(std::floor((p.x() - origin_mm.x()) / mm_per_px));
+    const int row = static_cast<int>(std::floor((origin_mm.y() - p.y()) / mm_per_px));
+    if (col < 0 || row < 0 || col >= width || row >= height) return -1;
+    return static_cast<long>(row) * width + col;
+  }
   // Visible area of each patch in mm^2.
   std::vector<double> visible_area(int patch_count) const;
 };

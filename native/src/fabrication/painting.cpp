@@ -39,10 +39,8 @@ Eigen::Vector4d mean_colour(const Pattern& pattern) {
 }
 
 int raster_at(const VisibilityRaster& r, const Vec2& p) {
-  const int col = static_cast<int>(std::floor((p.x() - r.origin_mm.x()) / r.mm_per_px));
-  const int row = static_cast<int>(std::floor((r.origin_mm.y() - p.y()) / r.mm_per_px));
-  if (col < 0 || row < 0 || col >= r.width || row >= r.height) return -1;
-  return r.at(col, row);
+  const long k = r.index_at(p);
+  return k < 0 ? -1 : r.patch[static_cast<size_t>(k)];
 }
 
 cv::Vec4b bgra(const Eigen::Vector4d& rgba) {

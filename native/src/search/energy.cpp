@@ -134,9 +134,8 @@ AreaCounts area_counts(const Mechanism& m, const FlatLayout layouts[2], const Vi
       const int p = first.at(x, y);
       if (p < 0 || layouts[1].face[p] < 0) continue;
       const Vec3 q = end_poses[m.patches[p].body] * lift(first.pixel_centre(x, y));
-      const int col = static_cast<int>(std::floor((q.x() - last.origin_mm.x()) / last.mm_per_px));
-      const int row = static_cast<int>(std::floor((last.origin_mm.y() - q.y()) / last.mm_per_px));
-      if (col >= 0 && col < last.width && row >= 0 && row < last.height && last.at(col, row) == p) ++counts.same_side;
+      const long k = last.index_at(Vec2(q.x(), q.y()));
+      if (k >= 0 && last.patch[static_cast<size_t>(k)] == p) ++counts.same_side;
     }
   return counts;
 }
@@ -179,10 +178,9 @@ VisibilityRaster refined_view(const Mechanism& m, const FlatLayout layouts[2], c
         const Vec2 flat = state == 0 ? point : Vec2(p.x(), p.y());
         for (const Hinge* h : hinges[q]) needed = needed || distance_to_segment(flat, h->line[0], h->line[1]) <= strip;
         if (needed) break;
-        const int col = static_cast<int>(std::floor((p.x() - there.origin_mm.x()) / there.mm_per_px));
-        const int row = static_cast<int>(std::floor((there.origin_mm.y() - p.y()) / there.mm_per_px));
-        if (col < 0 || col >= there.width || row < 0 || row >= there.height) continue;
-        const size_t c = static_cast<size_t>(row) * there.width + col;
+        const long cell = there.index_at(Vec2(p.x(), p.y()));
+        if (cell < 0) continue;
+        const size_t c = static_cast<size_t>(cell);
         needed = there.patch[c] == static_cast<int>(q) && masks[other][c];
       }
       if (needed) {

@@ -29,11 +29,9 @@ struct FastGrowth::SeenNow {
   std::vector<Pose> end;
 
   bool uncovered(int state, const Vec2& p, bool& in_frame) const {
-    const VisibilityRaster& r = rasters[state];
-    const int col = static_cast<int>(std::floor((p.x() - r.origin_mm.x()) / r.mm_per_px));
-    const int row = static_cast<int>(std::floor((r.origin_mm.y() - p.y()) / r.mm_per_px));
-    in_frame = col >= 0 && row >= 0 && col < r.width && row < r.height;
-    return in_frame && r.at(col, row) < 0;
+    const long k = rasters[state].index_at(p);
+    in_frame = k >= 0;
+    return in_frame && rasters[state].patch[static_cast<size_t>(k)] < 0;
   }
 };
 
