@@ -8,7 +8,10 @@ namespace popup {
 namespace {
 
 std::vector<Vec3> posed_vertices(const Mechanism& mechanism, const std::vector<Pose>& bodies) {
+  size_t count = 0;
+  for (const Patch& patch : mechanism.patches) count += patch.polygon.size();
   std::vector<Vec3> out;
+  out.reserve(count);
   for (const Patch& patch : mechanism.patches)
     for (const Vec2& v : patch.polygon) out.push_back(bodies[patch.body] * lift(v));
   return out;

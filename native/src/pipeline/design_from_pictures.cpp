@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
+#include <optional>
+#include <thread>
 
 #include "popup/error.h"
+#include "search/worker_pool.h"
 
 namespace popup {
 
@@ -30,9 +34,13 @@ Finished finish(const Solution& solution, const Design& common, const Pattern& s
   design.energy = solution.energy;
   if (options.refine) {
     const RefinementReport report = refine(design, source, target, options.refinement);
-    if (!report.cropped_patches.empty())
-      design.refinement->energy =
-          EnergyModel(source, target, final_energy_options(options.solve)).evaluate(design.mechanism);
+    if (!report.cropped_patches.empty()) {
+      // The refined design passed the full checks, collisions included, or
+      // its cuts were undone: only the areas and shapes changed.
+      EnergyOptions refined = final_energy_options(options.solve);
+      refined.check_collisions = false;
+      design.refinement->energy = EnergyModel(source, target, refined).evaluate(design.mechanism);
+    }
   }
   design.fidelity = fidelity(design.mechanism, source, target);
   // The fast preset ranks by what is seen once refined (the Seen objective
@@ -85,8 +93,23 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   common.options.search = SearchRequest{to_string(o.preset), o.seed,          o.max_mechanisms, o.max_extended,
                                         o.alternatives,      o.time_limit_s, options.refine};
 
+  // Each design is refined on its own (CGAL objects are never shared), so
+  // they are finished side by side.
+  std::vector<std::optional<Finished>> done(result.solutions.size());
+  std::vector<std::exception_ptr> failed(done.size());
+  const unsigned threads = o.threads > 0 ? static_cast<unsigned>(o.threads) : std::thread::hardware_concurrency();
+  WorkerPool(std::max(1u, std::min(threads, static_cast<unsigned>(done.size())))).run(done.size(), [&](size_t i) {
+    try {
+      done[i] = finish(result.solutions[i], common, source, target, options);
+    } catch (...) {
+      failed[i] = std::current_exception();
+    }
+  });
   std::vector<Finished> finished;
-  for (const Solution& s : result.solutions) finished.push_back(finish(s, common, source, target, options));
+  for (size_t i = 0; i < done.size(); ++i) {
+    if (failed[i]) std::rethrow_exception(failed[i]);
+    finished.push_back(std::move(*done[i]));
+  }
   std::stable_sort(finished.begin(), finished.end(), [](const Finished& a, const Finished& b) { return a.rank < b.rank; });
 
   Design design = std::move(finished.front().design);
