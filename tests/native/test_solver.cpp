@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <functional>
 
 #include "popup/error.h"
@@ -134,6 +135,31 @@ TEST(Solver, ReportsRankedCollisionFreeDesignsWithTheirRealEnergy) {
     const EnergyTerms again = EnergyModel(pictures().disk, pictures().triangle, e).evaluate(build_mechanism(s.tree));
     EXPECT_NEAR(again.E, s.energy.E, 1e-12);
   }
+}
+
+TEST(Solver, RestartsGrowTreesOfTheirOwnOnBudgetsOfTheirOwn) {
+  SolveOptions once = quick();
+  once.fast.restarts = 1;
+  SolveOptions twice = quick();
+  twice.fast.restarts = 2;
+  const SolveResult a = solve(pictures().disk, pictures().triangle, once);
+  std::vector<double> fractions;
+  const SolveResult b = solve(pictures().disk, pictures().triangle, twice, [&](const Progress& p) {
+    fractions.push_back(p.fraction);
+    return true;
+  });
+  ASSERT_FALSE(a.solutions.empty());
+  ASSERT_FALSE(b.solutions.empty());
+  EXPECT_GE(a.stats.evaluations, once.fast.evaluation_budget);
+  EXPECT_LT(a.stats.evaluations, 2 * once.fast.evaluation_budget);
+  EXPECT_GE(b.stats.evaluations, 2 * twice.fast.evaluation_budget);
+  // The second growth starts from a root of its own: it tries trees the first did not.
+  EXPECT_GT(b.stats.configurations, a.stats.configurations);
+  // The progress shown is of both growths together.
+  ASSERT_GE(fractions.size(), 4u);
+  EXPECT_LT(fractions[fractions.size() / 3], 0.6);
+  EXPECT_GE(fractions.back(), 0.9);
+  EXPECT_LE(*std::max_element(fractions.begin(), fractions.end()), 1.0);
 }
 
 TEST(Solver, ProgressIsReportedAndCancellationKeepsTheBestSoFar) {

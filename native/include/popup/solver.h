@@ -66,7 +66,13 @@ struct FastGrowthOptions {
   // over seeds 1-6, 3 against none: mean IoU 0.788 against 0.785, and the
   // tenth percentile state 0.61 against 0.59.
   int aimed_samples = 3;
-  long long evaluation_budget = 10000;  // growth stops once this many are spent
+  long long evaluation_budget = 8000;  // a growth stops once this many are spent
+  // Independent growths, each from a root of its own on a budget of its
+  // own; the best grown tree is polished. Where a growth lands varies more
+  // than any setting moves it: on the nine bench pairs over seeds 1-6, mean
+  // IoU 0.814 for 2 growths of 8000, 0.804 for 3 of 5000 and 0.806 for 4 of
+  // 4000 (with 15 root generations), against 0.788 for one of 10000.
+  int restarts = 2;
   // The best screened ways refined side by side: first the new node's genes
   // alone, broadly, then all genes together, finely.
   int refine_candidates = 3;

@@ -127,8 +127,7 @@ Candidate FastGrowth::evolve(const Configuration& c, const Genes& start, const s
   return evolve_together(std::move(one)).front();
 }
 
-void FastGrowth::run() {
-  evaluator_.plan(options_.evaluation_budget);
+Candidate FastGrowth::best_root() {
   std::vector<Evolution> roots;
   for (NodeType type : {NodeType::PM, NodeType::VM}) {
     Configuration c;
@@ -142,13 +141,24 @@ void FastGrowth::run() {
   Candidate root;
   for (const Candidate& found : evolve_together(std::move(roots)))
     if (root.configuration.nodes.empty() || found.score < root.score) root = found;
-  grow(root);
+  return root;
 }
 
-void FastGrowth::grow(Candidate current) {
+void FastGrowth::run() {
+  evaluator_.plan(options_.restarts * options_.evaluation_budget);
+  Candidate best;
+  for (int r = 0; r < options_.restarts; ++r) {
+    const long long budget_end = evaluator_.evaluations() + options_.evaluation_budget;  // the root's included
+    const Candidate grown = grow(best_root(), budget_end);
+    if (best.configuration.nodes.empty() || grown.score < best.score) best = grown;
+  }
+  polish(best);
+}
+
+Candidate FastGrowth::grow(Candidate current, long long budget_end) {
   current = evolve(current.configuration, current.genes, all_genes(current.configuration), false,
                    options_.settle_population, options_.settle_generations, options_.settle_step);
-  while (evaluator_.evaluations() < options_.evaluation_budget) {
+  while (evaluator_.evaluations() < budget_end) {
     const std::vector<Configuration> ways = expansions(current.configuration, max_mechanisms_, max_extended_);
     if (ways.empty()) break;
     // Screen every way of growing the tree by one node on a few placements,
@@ -201,6 +211,10 @@ void FastGrowth::grow(Candidate current) {
       break;
     current = grown;
   }
+  return current;
+}
+
+void FastGrowth::polish(const Candidate& current) {
   evaluator_.plan(evaluator_.evaluations() +
                   static_cast<long long>(options_.polish_population) * options_.polish_generations);
   evolve(current.configuration, current.genes, all_genes(current.configuration), false, options_.polish_population,

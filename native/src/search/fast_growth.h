@@ -1,6 +1,7 @@
 // The fast preset's strategy: the better of the two roots, then the tree
 // grown one node at a time while a node pays for itself and the budget
-// lasts. Each way of growing by one node is screened on a few random
+// lasts; that again from a new root for each restart, and the best tree
+// grown polished. Each way of growing by one node is screened on a few random
 // placements, an EP also on a few aimed at the picture still bare (all of
 // them one batch); only the most promising are refined
 // by evolution strategies (evolution_strategy.h) over the new node's genes
@@ -32,8 +33,12 @@ class FastGrowth {
   int max_mechanisms_, max_extended_;
   std::mt19937_64 rng_;
 
-  // Grows the tree from `current`, then polishes it.
-  void grow(Candidate current);
+  // The better of the two roots, each evolved from random genes.
+  Candidate best_root();
+  // Grows the tree from `current` until no node pays or the evaluations
+  // counted reach `budget_end`.
+  Candidate grow(Candidate current, long long budget_end);
+  void polish(const Candidate& current);
   Evolution evolution(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
                       int lambda, int generations, double step);
   // Runs the evolutions side by side: each generation of all of them is one batch.

@@ -42,6 +42,7 @@ void FastGrowthOptions::validate() const {
   require_range("the fast preset's settling generations", settle_generations, 1, 100000);
   require_range("the fast preset's screen samples", screen_samples, 1, 10000);
   require_range("the fast preset's aimed samples", aimed_samples, 0, screen_samples);
+  require_range("the fast preset's restarts", restarts, 1, 1000);
   require_range("the fast preset's evaluation budget", static_cast<double>(evaluation_budget), 0, 1e12);
   require_range("the fast preset's refined candidates", refine_candidates, 0, 10000);
   require_range("the fast preset's new-node population", new_node_population, 2, 10000);
