@@ -14,7 +14,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 PICTURES = ROOT / "blend_samples" / "pictures"
 # A small, quick search (fixed seed): one parallel mechanism and the tab.
-SMALL = dict(max_mechanisms=1, max_extended=0, seed=3, ground_collision=True)
+SMALL = dict(max_mechanisms=1, max_extended=0, seed=7, ground_collision=True)
 
 
 @pytest.fixture(scope="session", autouse=True)

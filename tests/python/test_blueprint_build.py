@@ -72,11 +72,14 @@ def test_no_glue_area_lies_over_a_slit(laid_out):
     assert slits >= 1  # the slide's slit
     for number, (glue, cuts) in enumerate(found, 1):
         for a, b in cuts:
-            # Every 0.2 mm of the slit, short of its last 0.05 mm (a tab through a slit is glued right beyond it).
+            # Every 0.2 mm of the slit, short of its last 0.05 mm: glue on both of its lips would close it. (A tab
+            # through a slit is glued on the far face right beyond it: its glue borders the slit on one side.)
             length = np.linalg.norm(b - a)
+            across = np.array([a[1] - b[1], b[0] - a[0]]) / length * 0.1
             for t in np.linspace(0.05 / length, 1 - 0.05 / length, max(3, int(length / 0.2))):
                 p = a + t * (b - a)
-                assert not any(inside(area, p) for area in glue), f"sheet {number}: a glue area covers the slit at {p}"
+                assert not any(inside(area, p + across) and inside(area, p - across) for area in glue), \
+                    f"sheet {number}: a glue area covers the slit at {p}"
 
 
 def test_printed_text_is_at_least_2_mm_and_tabs_name_their_target(laid_out):
