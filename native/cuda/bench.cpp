@@ -111,7 +111,9 @@ int run(int argc, char** argv) {
     for (const auto* a : {&full, &cut})
       say(c.name + (a == &cut ? " agreement, bounded" : " agreement") +
           format(": %.0f designs, %.0f valid, %.0f complete, %.0f colliding; %.0f disagree, max |dE| %.3g", a->designs,
-                 a->valid, a->complete, a->colliding, a->disagreements, a->max_difference));
+                 a->valid, a->complete, a->colliding, a->disagreements, a->max_difference) +
+          format(" (Ec %.3g, Ea %.3g, Ef %.3g)", a->max_term_difference[0], a->max_term_difference[1],
+                 a->max_term_difference[2]));
 
     // Evaluations per second.
     const gpu_check::Designs population = gpu_check::sample_designs(model, space, rate_designs, 23, threads);

@@ -37,6 +37,8 @@ struct Agreement {
   int colliding = 0;    // on the CPU, of the complete ones
   int disagreements = 0;
   double max_difference = 0.0;  // |E_gpu - E_cpu| where the verdicts agree
+  // The same, term by term, over the complete designs: which term a disagreement is in.
+  double max_term_difference[3] = {0.0, 0.0, 0.0};  // Ec, Ea, Ef
   double median_energy = 0.0;   // of the complete designs on the CPU, collision penalty left out
   bool within_tolerance() const { return disagreements <= kDisagreementFraction * designs; }
 };
@@ -160,6 +162,10 @@ inline Agreement compare(const EnergyModel& model, const GpuEvaluator& gpu,
                                                                   (!c.complete || c.collision_free == g.collision_free)));
     const double difference = std::abs(c.E - g.E);
     if (same_verdict) a.max_difference = std::max(a.max_difference, difference);
+    if (same_verdict && c.valid && c.complete) {
+      const double terms[3] = {std::abs(c.Ec - g.Ec), std::abs(c.Ea - g.Ea), std::abs(c.Ef - g.Ef)};
+      for (int t = 0; t < 3; ++t) a.max_term_difference[t] = std::max(a.max_term_difference[t], terms[t]);
+    }
     if (!same_verdict || difference > kEnergyTolerance * std::max(1.0, std::abs(c.E))) ++a.disagreements;
   }
   if (!energies.empty()) {
