@@ -98,7 +98,9 @@ int run(int argc, char** argv) {
     if (!only.empty() && ("," + only + ",").find("," + c.name + ",") == std::string::npos) continue;
     Pattern source = picture(c.source), target = picture(c.target);
     place_on_page(source, target, PageOptions{});
-    const SolveOptions defaults;
+    // The GPU evaluates the published energy only (the paper preset's).
+    SolveOptions defaults;
+    defaults.preset = Preset::Paper;
     const EnergyModel model(source, target, search_energy_options(defaults));
     const GpuEvaluator gpu(model);
     if (report.tellp() == 0) say("device: " + gpu.device_name() + ", " + std::to_string(threads) + " CPU threads");
@@ -125,9 +127,10 @@ int run(int argc, char** argv) {
     say(c.name + format(" evaluations/s: CPU %.0f, GPU %.0f, x%.1f (%.0f designs, %.0f valid)", cpu_rate, gpu_rate,
                         gpu_rate / cpu_rate, static_cast<double>(population.genes.size()), static_cast<double>(valid)));
 
-    // The presets.
+    // The presets: the fast one on the CPU only (it ranks by what is seen, which the GPU does not evaluate).
     for (Preset preset : {Preset::Fast, Preset::Paper})
       for (Device device : {Device::Cpu, Device::Cuda}) {
+        if (preset == Preset::Fast && device == Device::Cuda) continue;
         SolveOptions options;
         options.preset = preset;
         options.device = device;

@@ -31,7 +31,9 @@ TEST_P(GpuAgainstCpu, EnergiesAgreeOnRandomDesigns) {
   Pattern source = load_pattern(pictures + GetParam().source + ".png");
   Pattern target = load_pattern(pictures + GetParam().target + ".png");
   place_on_page(source, target, PageOptions{});
-  const SolveOptions options;
+  // The GPU evaluates the published energy only (the paper preset's).
+  SolveOptions options;
+  options.preset = Preset::Paper;
   const EnergyModel model(source, target, search_energy_options(options));
   const GpuEvaluator gpu(model);
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
