@@ -94,7 +94,7 @@ def main(argv):
     parser.add_argument("--keep", help="folder to keep the renders in")
     args = parser.parse_args(argv)
     addon = the_addon()
-    native, pipeline, popup_scene = (import_module(addon.__name__ + "." + m) for m in ("native", "pipeline", "scene"))
+    native, pipeline, popup_scene = (import_module(addon.__name__ + "." + m) for m in ("solver", "pipeline", "scene"))
     nat = native.require()
     for obj in list(bpy.context.scene.objects):  # the startup cube, camera and light
         bpy.data.objects.remove(obj)
