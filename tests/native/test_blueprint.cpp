@@ -187,11 +187,23 @@ TEST_P(BlueprintLayout, TwoSidedPiecesFoldOnAMountainLineAlongAnEdge) {
       EXPECT_EQ(mountains, 0);
       ++apart;  // one face of a patch printed as two pieces
     } else if (piece->faces.size() == 2 && mountains == 0) {
-      // Printed apart: the halves stand clear of each other.
-      Eigen::AlignedBox2d front, back;
-      for (const Vec2& v : piece->faces[0].outline) front.extend(v);
-      for (const Vec2& v : piece->faces[1].outline) back.extend(v);
-      EXPECT_FALSE(front.intersection(back).sizes().minCoeff() > 0) << piece->name;
+      // Printed apart: the halves stand clear of each other (thin ones may
+      // nest, so their paper is compared, on a 0.5 mm grid, not their boxes).
+      const Polygon2& front = piece->faces[0].outline;
+      const Polygon2& back = piece->faces[1].outline;
+      Eigen::AlignedBox2d front_box, back_box;
+      for (const Vec2& v : front) front_box.extend(v);
+      for (const Vec2& v : back) back_box.extend(v);
+      const Eigen::AlignedBox2d both = front_box.intersection(back_box);
+      int shared = 0;
+      if (!both.isEmpty())
+        for (double x = both.min().x(); x <= both.max().x(); x += 0.5)
+          for (double y = both.min().y(); y <= both.max().y(); y += 0.5) {
+            const Vec2 p(x, y);
+            shared += contains(front, p) && contains(back, p) && distance_to_boundary(front, p) > 0.25 &&
+                      distance_to_boundary(back, p) > 0.25;
+          }
+      EXPECT_EQ(shared, 0) << piece->name;
       ++apart;
     } else {
       EXPECT_EQ(mountains, piece->faces.size() == 2 ? 1 : 0) << piece->name;
