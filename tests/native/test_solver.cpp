@@ -125,7 +125,8 @@ TEST(Solver, ReportsRankedCollisionFreeDesignsWithTheirRealEnergy) {
     EXPECT_LE(s.configuration.mechanism_count(), o.max_mechanisms);
     EXPECT_LE(s.configuration.extended_count(), o.max_extended);
     if (i > 0) {
-      EXPECT_LE(r.solutions[i - 1].energy.E, s.energy.E);
+      // Ranked by what the fast preset searches by (its objective), not by the paper's E beside it.
+      EXPECT_LE(r.solutions[i - 1].energy.objective, s.energy.objective);
       EXPECT_NE(r.solutions[i - 1].configuration.describe(), s.configuration.describe());
     }
     // The energy reported is the design's own, recomputed from scratch.
@@ -255,7 +256,7 @@ TEST(SearchSpace, AimedExtendedPatchesReachWhereTheGainPays) {
   c.nodes.push_back(ep);
   auto decoded = [&](const std::function<double(const Vec2&)>& gain) {
     std::vector<double> genes = root;
-    const std::vector<double> aimed = aimed_extended_genes(ep, layout, gain);
+    const std::vector<double> aimed = aimed_extended_genes(ep, layout, space, gain);
     EXPECT_EQ(static_cast<int>(aimed.size()), gene_count(ep));
     genes.insert(genes.end(), aimed.begin(), aimed.end());
     const Mechanism m = build_mechanism(decode(c, genes, space));
@@ -279,6 +280,39 @@ TEST(SearchSpace, AimedExtendedPatchesReachWhereTheGainPays) {
     for (double y = box[1]; y <= box[3]; y += 0.25)
       if (contains(right, Vec2(x, y))) ++(x > middle ? on_right : on_left);
   EXPECT_GT(on_right, 4 * on_left);
+}
+
+// An EP on the ground lies on the page and reaches past the ground's hinge
+// lines, as far as the space's ground reach; one on a rocker stays between
+// its hinge lines.
+TEST(SearchSpace, PaperOnThePageReachesPastTheGroundsHinges) {
+  Configuration c;
+  c.nodes.push_back(NodeSpec{NodeType::PM, -1, LinkageKind::Root, 0, 0, 0, false, 0});
+  std::vector<double> genes{0.1, 0.5, 0.5, 0.5};
+  for (int k = 0; k < 4; ++k) genes.insert(genes.end(), {0.2, 0.8});
+  // Node 1 on T1 (the ground), node 2 on T2.
+  for (int host : {1, 2}) c.nodes.push_back(NodeSpec{NodeType::EP, 0, LinkageKind::Extended, 0, host, 0, false, 6});
+  genes.resize(static_cast<size_t>(c.gene_count()), 1.0);  // every vertex as far out as it goes
+  // How far each EP reaches beyond the strip between its host's hinge lines.
+  auto past_hinges = [&](const SearchSpace& space, int node) {
+    const Mechanism m = build_mechanism(decode(c, genes, space));
+    const Patch& ep = testing::patch_of(m, node, 0);
+    const Patch& on = m.patches[static_cast<size_t>(ep.glued_to)];
+    double farthest = 0.0;
+    for (const Hinge& h : m.hinges) {
+      if (h.node != 0 || (h.patches[0] != on.id && h.patches[1] != on.id)) continue;
+      const Line2 line{h.line[0], (h.line[1] - h.line[0]).normalized()};
+      const double side = line.signed_distance(centroid(on.polygon)) > 0 ? 1.0 : -1.0;
+      for (const Vec2& v : ep.polygon) farthest = std::max(farthest, -side * line.signed_distance(v));
+    }
+    return farthest;
+  };
+  SearchSpace space;
+  space.size_mm = 150.0;
+  EXPECT_GT(past_hinges(space, 1), 30.0);
+  EXPECT_LT(past_hinges(space, 2), 1e-6);
+  space.ground_reach = 0.0;  // the ground's own strip, like any patch
+  EXPECT_LT(past_hinges(space, 1), 1e-6);
 }
 
 TEST(SearchSpace, ExpansionsRespectTheLimitsAndTheLinkageRules) {

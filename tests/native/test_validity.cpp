@@ -4,6 +4,7 @@
 
 #include <functional>
 
+#include "popup/collision.h"
 #include "popup/error.h"
 #include "popup/mechanism.h"
 #include "support.h"
@@ -63,11 +64,12 @@ TEST(Validity, HingeLinkageRules) {
 }
 
 TEST(Validity, ExtendedPatchRules) {
-  // Pushed across the ground's hinge h1 (the line y = -40).
+  // The EP on T2 pushed across its hinge h1 (the line y = -40): as T2 turns
+  // about h1, that paper would pass through the ground.
   expect_invalid("ep_on_pm",
                  [](LinkageTree& t) {
-                   auto& p = t.nodes[1].parameters;
-                   for (size_t k = 1; k < p.size(); k += 2) p[k] -= 30.0;
+                   auto& p = t.nodes[2].parameters;
+                   for (size_t k = 1; k < p.size(); k += 2) p[k] -= 25.0;
                  },
                  "crosses a hinge line");
   // Moved sideways off its host: not glued to anything.
@@ -77,6 +79,25 @@ TEST(Validity, ExtendedPatchRules) {
                    for (size_t k = 0; k < p.size(); k += 2) p[k] += 60.0;
                  },
                  "overlaps its host");
+}
+
+// Paper glued onto the ground lies on the page: it may reach past the
+// ground's hinge h1 (the line y = -40), where T2 comes to rest on it at the
+// end; the motion stays free of collisions with the page as an obstacle.
+TEST(Validity, PaperOnThePageMayReachPastTheGroundsHinges) {
+  LinkageTree tree = testing::example("ep_on_pm").tree;
+  auto& p = tree.nodes[1].parameters;  // on the ground, y from -30 to 0
+  for (size_t k = 1; k < p.size(); k += 2) p[k] -= 25.0;
+  const Mechanism m = build_mechanism(tree);
+  const Patch& on_page = testing::patch_of(m, 1, 0);
+  double lowest = 1e300;
+  for (const Vec2& v : on_page.polygon) lowest = std::min(lowest, v.y());
+  EXPECT_LT(lowest, -50.0);
+  CollisionOptions options;
+  options.ground_collision = true;
+  options.max_step_mm = 0.5;
+  const CollisionReport report = find_collisions(m, options);
+  EXPECT_TRUE(report.collision_free) << report.describe(m);
 }
 
 TEST(Validity, SlideMechanismRules) {

@@ -4,7 +4,11 @@
 // Building checks the validity of the parameters (degenerate patches, the VM
 // angle equalities, the slide constraints, patches on one side of their
 // hinge lines, gluing, working hinges at least CraftLimits::min_hinge_mm
-// long) and throws popup::Error naming the node and the rule.
+// long) and throws popup::Error naming the node and the rule. An EP on the
+// ground is the exception to the hinge lines: it lies on the page, and a
+// body hinged to the ground turns about a line in the page, so it meets the
+// page (and that paper) only in the two flat states, where it comes to rest
+// on it; every other body is tested against it as usual (collision.h).
 #pragma once
 
 #include <vector>

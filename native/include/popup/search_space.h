@@ -46,6 +46,13 @@ int gene_count(const NodeSpec& spec);
 // Ranges of the search, from the size of the patterns.
 struct SearchSpace {
   double size_mm = 100.0;  // the larger extent of the two pattern shapes
+  // An EP on the ground lies on the page, so it may reach past the ground's
+  // hinge lines (mechanism.h): its star spans up to this share of size_mm
+  // around the ground's middle; 0 keeps it between them like any EP. On the
+  // nine bench pairs over seeds 1-6 the fast preset's mean IoU is 0.855 at
+  // 0.9 against 0.814 at 0, with 40 of 108 states under 0.85 against 61
+  // (0.6 did as well as 0.9 on seed 1).
+  double ground_reach = 0.9;
   PullTabOptions pull_tab;
 };
 
@@ -57,7 +64,7 @@ LinkageTree decode(const Configuration& configuration, const std::vector<double>
 // added to) aimed by a gain over the host's flat frame: each vertex of the
 // star, at its own angle, reaches out as far as the gain summed along its
 // ray is largest (the least radius where nothing pays).
-std::vector<double> aimed_extended_genes(const NodeSpec& spec, const Mechanism& layout,
+std::vector<double> aimed_extended_genes(const NodeSpec& spec, const Mechanism& layout, const SearchSpace& space,
                                          const std::function<double(const Vec2&)>& gain);
 
 // Every configuration one node larger than `c` within the limits: an EP on

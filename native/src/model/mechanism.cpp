@@ -313,7 +313,9 @@ class Builder {
       polygon.emplace_back(ep.parameters[i], ep.parameters[i + 1]);
     const int id = add_patch(PatchRole::Extended, node, 0, polygon, m_.patches[host_patch].body, host_patch);
     m_.patches[id].glued_side = -1;  // glued behind its host
-    check_one_side(node, m_.patches[id].polygon, host_patch, "the extended patch");
+    // Paper glued onto the ground lies on the page and may reach past its hinges (mechanism.h).
+    if (m_.patches[host_patch].role != PatchRole::Ground)
+      check_one_side(node, m_.patches[id].polygon, host_patch, "the extended patch");
     const double glue = intersection_area_with_convex(m_.patches[id].polygon, m_.patches[host_patch].polygon);
     if (glue < options_.min_patch_area_mm2)
       fail(node, "the extended patch overlaps its host T" + std::to_string(ep.host_patch) + " by " + fmt(glue) +

@@ -64,7 +64,7 @@ Genes FastGrowth::aimed_genes(const SeenNow& seen, const NodeSpec& spec, double 
   if (host == seen.mechanism.patches.end()) return Genes(static_cast<size_t>(gene_count(spec)), 0.5);
   const EnergyModel& model = evaluator_.model();
   const Pose& end = seen.end[static_cast<size_t>(host->body)];
-  return aimed_extended_genes(spec, seen.mechanism, [&](const Vec2& q) {
+  return aimed_extended_genes(spec, seen.mechanism, evaluator_.space(), [&](const Vec2& q) {
     const Vec3 moved = end * lift(q);
     const Vec2 at[2] = {q, Vec2(moved.x(), moved.y())};
     double gain = 0.0;

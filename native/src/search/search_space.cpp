@@ -204,14 +204,25 @@ std::vector<double> decode_slide(const NodeSpec& spec, const double* g, double s
 // An EP as a star around the middle of its host, in the host's bilinear
 // coordinates (u along its hinges, v across from the first to the second):
 // it can reach past the host's ends but never across its hinge lines, nor,
-// on a V-fold, past the apex (where the hinge rays end). Vertex k lies at
-// angle 2 pi (k + 0.8 (g[2k] - 0.5)) / n and radius 0.15 + 0.85 g[2k + 1].
+// on a V-fold, past the apex (where the hinge rays end). On the ground it
+// lies on the page: a star around the ground's middle, axes along and
+// across its first hinge, radius in millimetres up to the space's
+// ground_reach. Vertex k lies at angle 2 pi (k + 0.8 (g[2k] - 0.5)) / n and
+// radius 0.15 + 0.85 g[2k + 1].
 class ExtendedFrame {
  public:
-  ExtendedFrame(const NodeSpec& spec, const Mechanism& layout)
+  ExtendedFrame(const NodeSpec& spec, const Mechanism& layout, const SearchSpace& space)
       : a_(hinge_of(layout, spec.parent, kPatchHinges[spec.host_patch - 1][0])),
         b_(hinge_of(layout, spec.parent, kPatchHinges[spec.host_patch - 1][1])) {
     const FourBar& bar = bar_of(layout, spec.parent);
+    const Patch& host = patch_of(layout, spec.parent, spec.host_patch);
+    if (host.role == PatchRole::Ground && space.ground_reach > 0) {
+      on_page_ = true;
+      centre_ = centroid(host.polygon);
+      along_ = (a_.line[1] - a_.line[0]).normalized();
+      reach_mm_ = space.ground_reach * space.size_mm;
+      return;
+    }
     if (bar.type == NodeType::VM) {
       const Vec2& apex = bar.hinge_lines[0].point;
       for (const Hinge* h : {&a_, &b_})
@@ -222,6 +233,8 @@ class ExtendedFrame {
   static constexpr double kMinRadius = 0.15;
 
   Vec2 at(double angle, double radius) const {
+    if (on_page_)
+      return centre_ + radius * reach_mm_ * (std::cos(angle) * along_ + std::sin(angle) * Vec2(-along_.y(), along_.x()));
     const double u = std::max(u_min_, 0.5 + radius * std::cos(angle));
     const double v = std::clamp(0.5 + 0.5 * radius * std::sin(angle), 0.02, 0.98);
     const Vec2 pa = a_.line[0] + u * (a_.line[1] - a_.line[0]);
@@ -233,10 +246,14 @@ class ExtendedFrame {
   const Hinge& a_;
   const Hinge& b_;
   double u_min_ = -0.5;
+  bool on_page_ = false;
+  Vec2 centre_ = Vec2::Zero(), along_ = Vec2::UnitX();
+  double reach_mm_ = 0.0;
 };
 
-std::vector<double> decode_extended(const NodeSpec& spec, const double* g, const Mechanism& layout) {
-  const ExtendedFrame frame(spec, layout);
+std::vector<double> decode_extended(const NodeSpec& spec, const double* g, const Mechanism& layout,
+                                    const SearchSpace& space) {
+  const ExtendedFrame frame(spec, layout, space);
   std::vector<double> p;
   const int n = spec.ep_vertices;
   for (int k = 0; k < n; ++k) {
@@ -284,7 +301,7 @@ LinkageTree decode(const Configuration& c, const std::vector<double>& genes, con
                                           : decode_hinge_child(spec, g, space.size_mm, layout);
         break;
       case NodeType::SM: node.parameters = decode_slide(spec, g, space.size_mm, layout); break;
-      case NodeType::EP: node.parameters = decode_extended(spec, g, layout); break;
+      case NodeType::EP: node.parameters = decode_extended(spec, g, layout, space); break;
     }
     prefix.nodes.push_back(node);
     tree.nodes.push_back(std::move(node));
@@ -292,9 +309,9 @@ LinkageTree decode(const Configuration& c, const std::vector<double>& genes, con
   return tree;
 }
 
-std::vector<double> aimed_extended_genes(const NodeSpec& spec, const Mechanism& layout,
+std::vector<double> aimed_extended_genes(const NodeSpec& spec, const Mechanism& layout, const SearchSpace& space,
                                          const std::function<double(const Vec2&)>& gain) {
-  const ExtendedFrame frame(spec, layout);
+  const ExtendedFrame frame(spec, layout, space);
   constexpr int kSteps = 24;
   const double min_radius = ExtendedFrame::kMinRadius, step = (1.0 - min_radius) / kSteps;
   std::vector<double> genes;
