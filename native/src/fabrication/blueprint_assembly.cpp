@@ -267,7 +267,10 @@ void write_steps(Blueprint& bp, const BlueprintJoints& plan, const std::vector<i
         with += (k ? (k + 1 == under.size() ? " and " : ", ") : "") + std::to_string(under[k]);
       std::string u = onto_page;
       u[0] = 'G';
-      add(page, u + ", with " + (under.size() > 1 ? "pieces " : "piece ") + with + " glued under it lying flat too.");
+      // Paper glued under the ground may reach past it on the page: it is glued down too, not left loose.
+      add(page, u + ", together with " + (under.size() > 1 ? "pieces " : "piece ") + with +
+                    " glued under it: glue " + (under.size() > 1 ? "their backs" : "its back") + " onto the page too, where " +
+                    (under.size() > 1 ? "they reach" : "it reaches") + " past piece 1.");
     }
   }
   std::string tab_parts;
