@@ -71,8 +71,10 @@ struct FastGrowthOptions {
   // own; the best grown tree is polished. Where a growth lands varies more
   // than any setting moves it: on the nine bench pairs over seeds 1-6, mean
   // IoU 0.814 for 2 growths of 8000, 0.804 for 3 of 5000 and 0.806 for 4 of
-  // 4000 (with 15 root generations), against 0.788 for one of 10000.
-  int restarts = 2;
+  // 4000 (with 15 root generations), against 0.788 for one of 10000. With
+  // the ground's paper reaching past its hinges (search_space.h), 3 growths
+  // of 8000 against 2: 0.865 against 0.855, 33 states under 0.85 against 40.
+  int restarts = 3;
   // The best screened ways refined side by side: first the new node's genes
   // alone, broadly, then all genes together, finely.
   int refine_candidates = 3;
