@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import BROKEN, ROOT, UNDER_PAGE, run_cli
+from seen_from_above import inside_polygon
 
 SVG = "{http://www.w3.org/2000/svg}"
 INKSCAPE = "{http://www.inkscape.org/namespaces/inkscape}"
@@ -108,6 +109,67 @@ def test_steps_are_numbered_in_the_order_they_are_done(laid_out):
     for n, line in re.findall(r"^\s*(\d+)\. (.*)$", text, flags=re.M):
         if "is not on the book page yet" in line:
             assert int(n) < int(page_steps[0])
+
+
+def read_pgm(path):
+    """A binary 8-bit PGM (pdftoppm -gray) as a rows x columns array."""
+    data = path.read_bytes()
+    magic, width, height, depth, pixels = data.split(maxsplit=4)
+    assert magic == b"P5" and depth == b"255"
+    return np.frombuffer(pixels[:int(width) * int(height)], dtype=np.uint8).reshape(int(height), int(width))
+
+
+def test_the_book_page_diagram_shows_what_goes_onto_the_page_with_the_ground(laid_out, tmp_path):
+    """On the printed assembly page, read back as pixels: where paper glued
+    under the ground reaches past it, the diagram shows that paper (pale),
+    so a person sees where it lands on the book page; the page around it
+    stays white and the ground grey."""
+    design_path, pdf, _, done = laid_out
+    design = json.loads(design_path.read_text())
+    polygons = {p["id"]: p["polygon"] for p in design["patches"]}
+    for o in design.get("outlines", []):
+        polygons[o["patch"]] = o["polygon"]
+    ground = next(p for p in design["patches"] if p["role"] == "ground")
+    under = [p["id"] for p in design["patches"] if p["role"] == "extended" and p["body"] == ground["body"]]
+    assert under, "these tests need paper glued under the ground"
+    sheets = int(re.search(r"on (\d+) a4 sheets", done.stdout).group(1))
+    subprocess.run(["pdftoppm", "-gray", "-r", "300", "-f", str(sheets + 1), "-l", str(sheets + 1), str(pdf),
+                    str(tmp_path / "assembly")], check=True)
+    page = read_pgm(next(tmp_path.glob("assembly*.pgm")))
+    # The book page's outline: the longest black rows in the sheet's upper half.
+    dark = page[:page.shape[0] // 2] < 80
+    runs = [max((len(r) for r in "".join("1" if d else "0" for d in row).split("0")), default=0) for row in dark]
+    edge_rows = [y for y, n in enumerate(runs) if n >= 0.95 * max(runs)]
+    top, bottom = edge_rows[0], edge_rows[-1]
+    columns = np.flatnonzero(dark[top])
+    left, right = columns.min(), columns.max()
+    px_per_mm = (right - left) / design["page"]["width"]
+    assert abs((bottom - top) / px_per_mm - design["page"]["height"]) < 1.0
+
+    def shade(xs, ys):
+        return page[np.round(0.5 * (top + bottom) - ys * px_per_mm).astype(int),
+                    np.round(0.5 * (left + right) + xs * px_per_mm).astype(int)]
+
+    # Page points 2 mm clear of every outline (its stroke, and most labels).
+    xs, ys = np.meshgrid(np.arange(-100, 100, 0.5), np.arange(-100, 100, 0.5))
+    near = lambda poly: np.any([inside_polygon([(x + dx, y + dy) for x, y in poly], xs, ys)
+                                != inside_polygon(poly, xs, ys) for dx, dy in ((2, 0), (-2, 0), (0, 2), (0, -2))], axis=0)
+    on_ground = inside_polygon(polygons[ground["id"]], xs, ys)
+    clear = ~near(polygons[ground["id"]])
+    under_inside = np.zeros(xs.shape, dtype=bool)
+    for patch in under:
+        under_inside |= inside_polygon(polygons[patch], xs, ys)
+        clear &= ~near(polygons[patch])
+    clear &= (np.abs(xs) > 2) & (np.abs(ys) > 2)  # off the dashed lines through the centre
+    past = clear & under_inside & ~on_ground
+    assert past.sum() > 100, "no paper under the ground reaches past it here: pick another seed"
+    assert np.mean((shade(xs[past], ys[past]) > 225) & (shade(xs[past], ys[past]) < 252)) > 0.95
+    assert np.mean(np.abs(shade(xs[clear & on_ground], ys[clear & on_ground]).astype(int) - 209) < 8) > 0.95
+    beside = [p["id"] for p in design["patches"] if p["role"] == "tab"]  # a pull-tab piece may lie on the page too
+    bare = clear & ~under_inside & ~on_ground & (np.abs(xs) < 95) & (np.abs(ys) < 95)
+    for patch in beside:
+        bare &= ~inside_polygon(polygons[patch], xs, ys) & ~near(polygons[patch])
+    assert np.mean(shade(xs[bare], ys[bare]) > 250) > 0.97
 
 
 def test_the_command_reports_sheets_and_fill(laid_out, native):

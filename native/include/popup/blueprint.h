@@ -187,6 +187,14 @@ struct Blueprint {
   // origin at the page centre, y up).
   double book_width_mm = 0, book_height_mm = 0;
   Polygon2 ground_on_page;
+  // The pieces that go onto the book page with the ground: those glued under
+  // it (where they reach past it, the diagram shows them) and those laid
+  // beside it; in the same frame.
+  struct PieceOnPage {
+    int part = 0;
+    Polygon2 outline;
+  };
+  std::vector<PieceOnPage> with_ground_on_page;
   bool duplex = false;  // every sheet has a back page (BlueprintOptions::duplex)
   // No page under the ground: parts swing below it (see the header comment).
   bool free_standing = false;

@@ -128,6 +128,8 @@ Blueprint layout_blueprint(const Design& design, const BlueprintOptions& options
       for (std::string& problem : pieces_of.craft_problems(piece))
         bp.craft_problems.push_back({piece.part, problem + " (sheet " + std::to_string(sheet + 1) + ")"});
   bp.ground_on_page = m.patches[ground].polygon;
+  for (int patch : order)
+    if (early[patch] || late[patch]) bp.with_ground_on_page.push_back({plan.part_of[patch], m.patches[patch].polygon});
   bp.taped_hinges = plan.taped;
   write_steps(bp, plan, order, ground, below, deepest);
   paginate(bp, height);

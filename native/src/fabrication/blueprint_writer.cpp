@@ -591,21 +591,46 @@ void draw_footer(Canvas& canvas, const Blueprint& bp, int sheet, const std::stri
   canvas.text({bp.width_mm - bp.margin_mm, y + 4.5}, title, 2.4, 1.0, false, kGrey);
 }
 
-// The book page with the ground piece in place, scaled into a box.
+// The book page with the ground piece in place, scaled into a box, over
+// the pieces that go onto the page with it.
 void draw_diagram(Canvas& canvas, const Blueprint& bp, const Vec2& corner, double size) {
   const double scale = size / std::max(bp.book_width_mm, bp.book_height_mm);
   const Vec2 centre = corner + 0.5 * scale * Vec2(bp.book_width_mm, bp.book_height_mm);
   auto to_sheet = [&](const Vec2& p) { return Vec2(centre.x() + scale * p.x(), centre.y() - scale * p.y()); };
+  auto on_sheet = [&](const Polygon2& outline) {
+    Polygon2 sheet;
+    for (const Vec2& v : outline) sheet.push_back(to_sheet(v));
+    return sheet;
+  };
   const double w = 0.5 * bp.book_width_mm, h = 0.5 * bp.book_height_mm;
   Style page;
   page.width = 0.3;
   canvas.path(Layer::Print, {to_sheet({-w, -h}), to_sheet({w, -h}), to_sheet({w, h}), to_sheet({-w, h})}, true, page);
+  const Polygon2 g = on_sheet(bp.ground_on_page);
+  const Vec2 ground_label = centre_of(g) + Vec2(0, 1.2);
+  std::vector<Polygon2> outlines{g};
+  std::vector<Eigen::AlignedBox2d> taken{{ground_label - Vec2(1.5, 3.5), ground_label + Vec2(1.5, 0.5)}};
+  Style beside;
+  beside.filled = true, beside.fill = kTabFill, beside.width = 0.2, beside.stroke = kBlack;
+  for (const Blueprint::PieceOnPage& piece : bp.with_ground_on_page) {
+    outlines.push_back(on_sheet(piece.outline));
+    canvas.path(Layer::Print, outlines.back(), true, beside);
+  }
   Style ground;
   ground.filled = true, ground.fill = kGlue, ground.width = 0.25, ground.stroke = kBlack;
-  Polygon2 g;
-  for (const Vec2& v : bp.ground_on_page) g.push_back(to_sheet(v));
   canvas.path(Layer::Print, g, true, ground);
-  canvas.text(centre_of(g) + Vec2(0, 1.2), "1", 3.5, 0.5, true, kBlack);
+  canvas.text(ground_label, "1", 3.5, 0.5, true, kBlack);
+  // Each number where its piece shows past the ground and the others.
+  for (size_t i = 0; i < bp.with_ground_on_page.size(); ++i) {
+    const std::string part = std::to_string(bp.with_ground_on_page[i].part);
+    const double text_size = std::max(2.6, bp.min_text_mm);
+    const Vec2 half(0.3 * text_size * static_cast<double>(part.size()), 0.5 * text_size);
+    std::vector<Polygon2> others = outlines;
+    others.erase(others.begin() + static_cast<long>(i) + 1);
+    const Vec2 spot = label_spot(outlines[i + 1], half, others, taken);
+    taken.emplace_back(spot - half, spot + half);
+    canvas.text(spot + Vec2(0, 0.35 * text_size), part, text_size, 0.5, false, kBlack);
+  }
   Style cross;
   cross.width = 0.2, cross.stroke = kGrey, cross.dash = std::vector<double>{1.0, 1.0};
   canvas.path(Layer::Print, {to_sheet({-w, 0}), to_sheet({w, 0})}, false, cross);
@@ -615,6 +640,9 @@ void draw_diagram(Canvas& canvas, const Blueprint& bp, const Vec2& corner, doubl
               "book page, " + whole(bp.book_width_mm) + " x " + whole(bp.book_height_mm) +
                   " mm (the dashed lines cross at its centre)",
               2.6, 0.5, false, kGrey);
+  if (!bp.with_ground_on_page.empty())
+    canvas.text(to_sheet({0, -h}) + Vec2(0, 7.5), "pale: the pieces that go onto the page with piece 1", 2.6, 0.5,
+                false, kGrey);
 }
 
 void draw_sheets(Canvas& canvas, const Blueprint& bp, const std::string& title, bool assembly) {
