@@ -149,11 +149,14 @@ struct SolveOptions {
   // context in the fast preset's objective (energy.h, Objective::Seen).
   // Measured on the nine bench pairs: 2.5 and 4 give the same mean IoU
   // (0.79), and at 4 the worst state's is 0.65 instead of 0.58; an earlier
-  // version of the estimate did clearly worse at 1 than at 2.5.
+  // version of the estimate did clearly worse at 1 than at 2.5. Six seeds
+  // of three growths: 8 gives a mean of 0.858 against 0.865 at 4.
   double fast_seen_weight = 4.0;
 
   // Throws popup::Error naming the option and its allowed range.
   void validate() const;
+  // The threads to work on: `threads`, or one per core.
+  unsigned thread_count() const;
 };
 
 struct Solution {

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <exception>
 #include <optional>
-#include <thread>
 
 #include "popup/error.h"
 #include "search/worker_pool.h"
@@ -97,8 +96,7 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   // they are finished side by side.
   std::vector<std::optional<Finished>> done(result.solutions.size());
   std::vector<std::exception_ptr> failed(done.size());
-  const unsigned threads = o.threads > 0 ? static_cast<unsigned>(o.threads) : std::thread::hardware_concurrency();
-  WorkerPool(std::max(1u, std::min(threads, static_cast<unsigned>(done.size())))).run(done.size(), [&](size_t i) {
+  WorkerPool(std::max(1u, std::min(o.thread_count(), static_cast<unsigned>(done.size())))).run(done.size(), [&](size_t i) {
     try {
       done[i] = finish(result.solutions[i], common, source, target, options);
     } catch (...) {

@@ -109,6 +109,10 @@ EnergyOptions search_energy_options(const SolveOptions& options) {
   return search;
 }
 
+unsigned SolveOptions::thread_count() const {
+  return threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
+}
+
 EnergyOptions final_energy_options(const SolveOptions& options) {
   EnergyOptions energy;
   set_objective(options, energy);
@@ -154,8 +158,7 @@ EnergyTerms with_published_energy(const EnergyTerms& ranked, EnergyTerms publish
 
 EvaluatorOptions evaluator_options(const SolveOptions& options) {
   EvaluatorOptions e;
-  e.threads = options.threads > 0 ? static_cast<unsigned>(options.threads)
-                                  : std::max(1u, std::thread::hardware_concurrency());
+  e.threads = options.thread_count();
   e.device = options.device;
   e.gpu_when_auto = options.preset == Preset::Paper;
   e.time_limit_s = options.time_limit_s;
