@@ -22,7 +22,9 @@
 // The ground is cropped too: it is printed and glued onto the page.
 //
 // What is left must be paper a person can cut: strips narrower than
-// `min_strip_mm` are dropped unless a reader sees them inside a picture,
+// `min_strip_mm` are dropped, but a sliver a reader sees inside a picture is
+// first widened into paper of its patch that lies inside both pictures
+// (never redundant, whether seen or not) so that it can be cut out;
 // notches narrower than `min_notch_mm` are filled, holes are filled, and a
 // patch stays one piece (when the kept paper falls apart, each part is
 // joined to the largest by the shortest strip a knife can cut). Booleans are CGAL's, exact; the

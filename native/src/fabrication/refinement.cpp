@@ -404,7 +404,7 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // must_keep: the hinge strips and slit surrounds, kept exactly; all else
   // a piece wants (what is seen, its glue) is cut to what a knife can
   // follow, so a sliver of seen paper or glue is dropped, not printed.
-  std::vector<Region> needed(n), wanted(n), must_keep(n), glue_of(n);
+  std::vector<Region> needed(n), wanted(n), must_keep(n), glue_of(n), in_both(n);
   for (int state = 0; state < 2; ++state) {
     const FlatLayout layout = flat_layout(m, state == 0 ? FlatState::Untransformed : FlatState::Transformed);
     const std::vector<Pose> poses = patch_poses(m, static_cast<double>(state));
@@ -412,16 +412,30 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
     std::vector<Region> visible = visible_regions(m, layout);
     for (size_t p = 0; p < n; ++p) {
       if (!croppable(m.patches[p])) continue;
-      visible[p].intersection(picture);
       const FlatMap map(poses[p]);
-      needed[p].join(mapped(visible[p], [&](const Vec2& v) { return map.to_frame(v); }));
+      const auto to_frame = [&](const Vec2& v) { return map.to_frame(v); };
+      Region inside = mapped(picture, to_frame);
+      if (state == 0) {
+        in_both[p] = inside;
+      } else {
+        in_both[p].intersection(inside);
+      }
+      visible[p].intersection(picture);
+      needed[p].join(mapped(visible[p], to_frame));
     }
   }
+  const double knife = knife_radius(options.craft.min_strip_mm);
   for (size_t p = 0; p < n; ++p) {
     if (!croppable(m.patches[p])) continue;
     must_keep[p] = kept_anyway(m, m.patches[p], options.craft);
     wanted[p] = must_keep[p];
     wanted[p].join(needed[p]);
+    // A sliver of seen paper, too narrow for a knife, widened into paper
+    // that lies inside both pictures (whether seen or not, it is never
+    // redundant), so that it is cut out and not dropped.
+    Region widened = to_region(offset(to_paths(to_polygons(needed[p])), 2.0 * knife));
+    widened.intersection(in_both[p]);
+    wanted[p].join(widened);
   }
   // Glue: a piece and its host need enough of their overlap to hold. Where
   // both keep paper anyway is the first choice: it adds nothing either
