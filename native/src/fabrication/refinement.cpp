@@ -403,7 +403,8 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // The paper a reader sees inside a picture, per patch, in its flat frame.
   // must_keep: the hinge strips and slit surrounds, kept exactly; all else
   // a piece wants (what is seen, its glue) is cut to what a knife can
-  // follow, so a sliver of seen paper or glue is dropped, not printed.
+  // follow, so a sliver of seen paper or glue that cannot be widened is
+  // dropped, not printed. in_both: the patch's paper inside both pictures.
   std::vector<Region> needed(n), wanted(n), must_keep(n), glue_of(n), in_both(n);
   for (int state = 0; state < 2; ++state) {
     const FlatLayout layout = flat_layout(m, state == 0 ? FlatState::Untransformed : FlatState::Transformed);
