@@ -80,6 +80,32 @@ TEST(Energy, FlipTermPenalisesTheCouplerThatShowsTheSameFaceTwice) {
   EXPECT_NEAR(e.Ef, 5000.0 / kPatchArea, 0.005);
 }
 
+TEST(Energy, SeenFlipCountsTheSameFaceTwiceOnlyWhereAPictureShowsIt) {
+  // The coupler (x in [-50, 50], y in [-10, 40] at t = 0, translated to
+  // y in [-70, -20] at t = 1) shows its front in both states. Under Seen
+  // the flip term counts it only where it lies inside a picture in either
+  // state, as a share of the pictures' mean area: paper seen outside both
+  // is refinement's to cut, and no one reads a print on it.
+  auto without = [](auto picture, double x0, double y0, double x1, double y1) {
+    return [=](double x, double y) { return picture(x, y) && !(x > x0 && x < x1 && y > y0 && y < y1); };
+  };
+  const auto source = rectangle(-50, -40, 50, 40), target = rectangle(-50, -70, 50, 10);
+  EnergyOptions seen = fine();
+  seen.objective = Objective::Seen;
+  // Its half x > 0 lies outside both pictures: only the other half counts.
+  const Fixture outside(without(source, 0, -10, 60, 50), without(target, 0, -80, 60, -20), "seen_flip_out");
+  const EnergyTerms e = EnergyModel(outside.source, outside.target, seen).evaluate(bare("pm_root"));
+  ASSERT_TRUE(e.valid && e.complete);
+  EXPECT_NEAR(e.Ef, 5000.0 / kPatchArea, 0.005);  // the published term counts all of it
+  EXPECT_NEAR(e.seen_flip, 2500.0 / 5500.0, 0.005);
+  // Inside the first picture, outside the second: it still counts (the
+  // second state shows the first picture's print there).
+  const Fixture once(source, without(target, 0, -80, 60, -20), "seen_flip_once");
+  const EnergyTerms o = EnergyModel(once.source, once.target, seen).evaluate(bare("pm_root"));
+  EXPECT_NEAR(o.seen_flip, 5000.0 / 6750.0, 0.005);
+  EXPECT_NEAR(o.objective, seen_objective(o.Ec, o.seen_flip, o.seen_iou, seen), 1e-12);
+}
+
 TEST(Energy, RockersThatFlipAreNotPenalised) {
   // A VM root's visible patches: the flip term is the area of patches seen
   // front up in both states, never more than the coupler's share.

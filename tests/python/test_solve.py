@@ -83,10 +83,11 @@ def test_alternatives_are_ranked_and_distinct(solved):
     alternatives = design["alternatives"]
     assert 1 <= len(alternatives) <= 2
     # The fast preset ranks its refined designs by what is seen of them:
-    # the shape context and flip terms with the refined IoU deficit.
+    # the shape context and the flip term as a reader meets it (the share of
+    # the pictures showing the other's print) with the refined IoU deficit.
     def seen(entry):
         e, iou = entry["energy"], entry["fidelity"]["iou"]
-        return 0.4 * (e["Ec"] + 4.0 * ((1 - iou[0]) + (1 - iou[1]))) + 0.6 * e["Ef"]
+        return 0.4 * (e["Ec"] + 4.0 * ((1 - iou[0]) + (1 - iou[1]))) + 0.6 * e["seen_flip"]
     ranks = [seen(design)] + [seen(a) for a in alternatives]
     assert ranks == sorted(ranks)
     for a in alternatives:  # each carries its own refined outlines

@@ -15,7 +15,7 @@
 // What the search ranks by (EnergyTerms::objective) is the published E, or,
 // for the default preset, the same sum with Ea replaced by what a reader
 // sees once refinement (refinement.h) has cut the paper no one needs:
-//   Seen = ls (Ec' + ws sum_s (1 - IoU_s)) + (1 - ls) Ef,
+//   Seen = ls (Ec' + ws sum_s (1 - IoU_s)) + (1 - ls) F,
 // IoU_s of the refined silhouette against the pattern and Ec' the shape
 // context of the refined silhouette's outline, both estimated on the
 // rasters: a covered cell outside the pattern stays covered after
@@ -23,6 +23,16 @@
 // pattern. (Under Seen, E is the published sum over Ec', not the paper's E;
 // the solver reports the paper's E of its designs separately.) Published Ea weighs redundancy at 0.1 and divides it by the total
 // paper area, so stacked paper hides it; 1 - IoU counts it as a reader does.
+// F is the flip term as a reader meets it: Ef's paper (seen from the same
+// side at the same point in both states) where it lies inside a picture in
+// either state, over the pictures' mean area. There one state shows the
+// other's print (painting.h); outside both, refinement cuts it. Divided by
+// the paper's area, as Ef is, stacked paper dilutes it: on the nine bench
+// pairs over seeds 1-6, a third of each picture showed the other's print
+// under Ef and 0.14-0.15 under F (mean IoU 0.869 against 0.867, tenth
+// percentile state 0.685 against 0.724). Counting all of Ef's paper, F
+// cut the print as far but cost IoU (0.860) and made a one-PM design's
+// last frame look more like its first: it paid for paper no one sees.
 //
 // The areas come from rasters of the flat states (flat_state.h) on one grid
 // for both patterns, over the frame a design must stay in; the resolution is
@@ -47,7 +57,7 @@ constexpr double kInvalidEnergy = 1e6;
 
 enum class Objective {
   Published,  // the paper's E
-  Seen        // E with Ea replaced by the refined silhouette's IoU deficit
+  Seen        // E with Ea replaced by the refined silhouette's IoU deficit, Ef by F
 };
 
 struct EnergyOptions {
@@ -65,8 +75,8 @@ struct EnergyOptions {
   bool check_collisions = true;
 };
 
-// The Seen sum from its terms: ls (Ec + ws sum_s (1 - iou_s)) + (1 - ls) Ef.
-double seen_objective(double ec, double ef, const double iou[2], const EnergyOptions& options);
+// The Seen sum from its terms: ls (Ec + ws sum_s (1 - iou_s)) + (1 - ls) flip.
+double seen_objective(double ec, double flip, const double iou[2], const EnergyOptions& options);
 
 // What the area and flip terms count on the two rasters: per state the
 // pixels covered outside the pattern and the pattern's pixels left bare, and
@@ -77,6 +87,9 @@ struct AreaCounts {
   long redundant[2] = {0, 0};
   long unrepresented[2] = {0, 0};
   long same_side = 0;
+  // Of those, the pixels inside a picture in either state: where one state
+  // shows the other's print (or its page colour) on paper refinement keeps.
+  long same_side_in_pictures = 0;
   long refined_redundant[2] = {0, 0};
 };
 AreaCounts area_counts(const Mechanism& mechanism, const FlatLayout layouts[2], const VisibilityRaster rasters[2],

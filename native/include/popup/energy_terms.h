@@ -12,6 +12,9 @@ struct EnergyTerms {
   double objective = 0.0;
   // Seen only: each state's IoU once refined, estimated on the rasters.
   double seen_iou[2] = {0.0, 0.0};
+  // Seen only: F (energy.h), Ef's paper inside a picture in either state
+  // as a share of the pictures' mean area.
+  double seen_flip = 0.0;
   bool collision_free = false;
   bool valid = true;
   // False when evaluation stopped early because the design could not beat

@@ -282,7 +282,8 @@ json energy_to_json(const EnergyTerms& e) {
           {"redundant", {e.redundant[0], e.redundant[1]}},
           {"unrepresented", {e.unrepresented[0], e.unrepresented[1]}},
           {"objective", e.objective},
-          {"seen_iou", {e.seen_iou[0], e.seen_iou[1]}}};
+          {"seen_iou", {e.seen_iou[0], e.seen_iou[1]}},
+          {"seen_flip", e.seen_flip}};
 }
 
 json outlines_to_json(const Outlines& outlines) {
@@ -384,6 +385,7 @@ EnergyTerms read_energy(const Reader& r, const json& e, const std::string& where
   terms.collision_free = read_flag(r, r.member(e, where, "collision_free"), where + ".collision_free");
   // Designs from before the search ranked by anything but E.
   terms.objective = e.contains("objective") ? r.number(e["objective"], where + ".objective") : terms.E;
+  if (e.contains("seen_flip")) terms.seen_flip = r.number(e["seen_flip"], where + ".seen_flip");
   for (const auto& [key, values] : {std::pair{"seen_iou", terms.seen_iou}, std::pair{"redundant", terms.redundant},
                                     std::pair{"unrepresented", terms.unrepresented}}) {
     if (!e.contains(key)) continue;

@@ -135,7 +135,10 @@ AreaCounts area_counts(const Mechanism& m, const FlatLayout layouts[2], const Vi
       if (p < 0 || layouts[1].face[p] < 0) continue;
       const Vec3 q = end_poses[m.patches[p].body] * lift(first.pixel_centre(x, y));
       const long k = last.index_at(Vec2(q.x(), q.y()));
-      if (k >= 0 && last.patch[static_cast<size_t>(k)] == p) ++counts.same_side;
+      if (k < 0 || last.patch[static_cast<size_t>(k)] != p) continue;
+      ++counts.same_side;
+      if (masks[0][static_cast<size_t>(y) * first.width + x] || masks[1][static_cast<size_t>(k)])
+        ++counts.same_side_in_pictures;
     }
   return counts;
 }
@@ -202,12 +205,15 @@ void EnergyModel::add_area_terms(const AreaCounts& counts, double cell_area, Ene
   }
   terms.Ea = ea;
   terms.Ef = static_cast<double>(counts.same_side) * cell_area;
-  if (options_.objective == Objective::Seen)
+  if (options_.objective == Objective::Seen) {
+    const double picture_cells = 0.5 * static_cast<double>(pattern_cells_[0] + pattern_cells_[1]);
+    terms.seen_flip = picture_cells > 0 ? static_cast<double>(counts.same_side_in_pictures) / picture_cells : 0.0;
     for (int st = 0; st < 2; ++st) {
       const long shared = pattern_cells_[st] - counts.unrepresented[st];
       const long either = pattern_cells_[st] + counts.refined_redundant[st];
       terms.seen_iou[st] = either > 0 ? static_cast<double>(shared) / static_cast<double>(either) : 0.0;
     }
+  }
   total(terms);
 }
 
@@ -218,12 +224,12 @@ void EnergyModel::total(EnergyTerms& terms) const {
     terms.objective = terms.E;
     return;
   }
-  terms.objective = seen_objective(terms.Ec, terms.Ef, terms.seen_iou, options_);
+  terms.objective = seen_objective(terms.Ec, terms.seen_flip, terms.seen_iou, options_);
 }
 
-double seen_objective(double ec, double ef, const double iou[2], const EnergyOptions& options) {
+double seen_objective(double ec, double flip, const double iou[2], const EnergyOptions& options) {
   const double ls = options.shape_weight;
-  return ls * (ec + options.seen_weight * ((1.0 - iou[0]) + (1.0 - iou[1]))) + (1.0 - ls) * ef;
+  return ls * (ec + options.seen_weight * ((1.0 - iou[0]) + (1.0 - iou[1]))) + (1.0 - ls) * flip;
 }
 
 std::optional<ShapeDescriptor> EnergyModel::describe_covered(const VisibilityRaster& raster) const {

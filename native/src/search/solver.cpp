@@ -150,6 +150,7 @@ EnergyTerms with_published_energy(const EnergyTerms& ranked, EnergyTerms publish
   published.objective = ranked.objective;
   published.seen_iou[0] = ranked.seen_iou[0];
   published.seen_iou[1] = ranked.seen_iou[1];
+  published.seen_flip = ranked.seen_flip;
   published.collision_free = ranked.collision_free;
   published.complete = ranked.complete;
   if (!ranked.collision_free) published.E += kCollisionPenalty;
