@@ -8,6 +8,7 @@
 
 #include "popup/blueprint.h"
 #include "popup/collision.h"
+#include "popup/design_check.h"
 #include "popup/motion.h"
 #include "support.h"
 
@@ -236,6 +237,37 @@ TEST(Refinement, KeepsTheGlueOfEveryGluedPatch) {
   }
 }
 
+TEST(Refinement, APieceOnAThinOverlapKeepsGlueBesideItsHostNotAllOfItself) {
+  // ep_on_pm's first extended patch moved out to x in [49, 94]: it overlaps
+  // its host (|x| <= 50) in a band 1 mm wide, too thin for a knife to cut
+  // glue out of. It keeps all that overlap and a knife's width beside it,
+  // and loses the rest, which lies outside both pictures.
+  Design design = example("ep_on_pm");
+  design.tree.nodes[1].parameters = {49.0, -30.0, 94.0, -27.5, 94.0, -2.5, 49.0, 0.0};
+  simulate(design);
+  ASSERT_TRUE(check_design(design).ok());
+  Pattern source = load_pattern(write_picture("thin_glue_source", [](double x, double y) { return std::abs(x) <= 5 && std::abs(y) <= 5; }));
+  Pattern target = load_pattern(write_picture("thin_glue_target", [](double x, double y) { return std::abs(x) <= 5 && std::abs(y) <= 5; }));
+  PageOptions page;
+  page.margin_mm = 5.0;
+  place_on_page(source, target, page);
+  const Design whole = design;
+  const RefineOptions options;
+  refine(design, source, target, options);
+  const auto piece_of = [](const Design& d) {
+    return *std::find_if(d.mechanism.patches.begin(), d.mechanism.patches.end(),
+                         [](const Patch& p) { return p.node == 1; });
+  };
+  const Patch before = piece_of(whole), after = piece_of(design);
+  const Polygon2& host = design.mechanism.patches[static_cast<size_t>(after.glued_to)].polygon;
+  const double overlap = overlap_area(before.polygon, whole.mechanism.patches[static_cast<size_t>(before.glued_to)].polygon);
+  ASSERT_GT(overlap, 20.0);
+  EXPECT_GE(overlap_area(after.polygon, host) + 1e-6, overlap);
+  // About 30 mm along the host by 1 + 3 mm: far less than the 1240 mm^2 it had.
+  EXPECT_LT(area(after.polygon), 0.2 * area(before.polygon));
+  EXPECT_TRUE(check_design(design).ok());
+}
+
 TEST(Refinement, LeavesNoStripNarrowerThanAKnifeCuts) {
   // The redundant bands cut away leave hinge strips, and the bridges that
   // join a patch's parts: none of them narrower than a knife cuts.
@@ -291,6 +323,22 @@ TEST(Refinement, CutsEveryPatchOfASolvedDesign) {
   for (const auto& kept : report.kept_whole) ADD_FAILURE() << "kept whole: " << kept.why;
   EXPECT_GE(report.cropped_patches.size(), 8u);
   EXPECT_LT(report.after.redundant[1], 0.8 * report.before.redundant[1]);
+}
+
+TEST(Refinement, KeepsAHingeThatEndsOnACornerRoundingMoved) {
+  // A solved heart-to-rose design, unrefined: the cut of its V-fold's
+  // coupler moved the corner where a hinge ends 0.05 mm along the next
+  // edge, the hinge no longer ran along the outline, and the coupler was
+  // kept whole.
+  Design design = read_design(fixture_path("refine_hinge_at_corner"), Derived::Recompute);
+  simulate(design);
+  Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/heart.png");
+  Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/rose.png");
+  place_on_page(source, target);
+  const RefinementReport report = refine(design, source, target);
+  for (const auto& kept : report.kept_whole) ADD_FAILURE() << "kept whole: " << kept.why;
+  const auto& cropped = report.cropped_patches;
+  EXPECT_NE(std::find(cropped.begin(), cropped.end(), 2), cropped.end());
 }
 
 double distance_to(const Vec2& p, const Vec2& a, const Vec2& b) {

@@ -259,14 +259,21 @@ double distance_to_line(const Vec2& p, const Vec2& a, const Vec2& b) {
 
 // Clipper's integer grid moves vertices by up to 10 nm: those that lie on
 // the patch's own corners or edges are put back exactly there, so that the
-// hinges and the edges shared with other pieces stay where they were.
+// hinges and the edges shared with other pieces stay where they were. A
+// corner is put back from as far as a jog (below): rounding can move it a
+// few hundredths of a millimetre along its next edge, which bends the edge
+// before it off a hinge that ends there.
 Polygon2 on_the_patch(Polygon2 outline, const Polygon2& patch) {
   constexpr double kSnap = 1e-4;
+  // Where two cut pieces were joined, jogs of a few hundredths of a
+  // millimetre are left that no knife follows.
+  constexpr double kJogMm = 0.05;
   for (Vec2& v : outline) {
-    double best = kSnap;
+    double best = kJogMm;
     Vec2 snapped = v;
     for (const Vec2& corner : patch)
       if ((corner - v).norm() < best) best = (corner - v).norm(), snapped = corner;
+    best = kSnap;
     if (snapped == v)
       for (size_t i = 0; i < patch.size(); ++i) {
         const Vec2& a = patch[i];
@@ -280,10 +287,8 @@ Polygon2 on_the_patch(Polygon2 outline, const Polygon2& patch) {
   outline = remove_duplicate_vertices(outline, 1e-9);
   // Snapping and rounding can fold a vertex back past its neighbour, by
   // less than a micrometre: a spike of no width, which the outline check
-  // rightly calls a crossing. And where two cut pieces were joined, jogs of
-  // a few hundredths of a millimetre are left that no knife follows, but
-  // that read as a needle of paper. Both go; the patch's corners stay.
-  constexpr double kJogMm = 0.05;
+  // rightly calls a crossing. And the jogs read as a needle of paper. Both
+  // go; the patch's corners stay.
   auto is_corner = [&](const Vec2& v) {
     return std::any_of(patch.begin(), patch.end(), [&](const Vec2& c) { return (c - v).norm() < 1e-9; });
   };
@@ -471,12 +476,20 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
       if (enough) glue.join(*enough);
     }
     if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
-      // A piece left whole, or one that only touches its host (a flat tab
-      // across a hinge line): the whole overlap, and a knife's width around
-      // the piece, so that it still does.
+      // A piece left whole, or one whose overlap is too thin to grow glue
+      // in (a flat tab across a hinge line, a sliver of a narrow host): the
+      // whole overlap, and a knife's width of each beside the other, so that
+      // it still holds. Not a band round the whole piece: with its holes
+      // filled, that kept all of it.
+      const double width = options.craft.min_strip_mm;
       glue = overlap;
-      for (size_t i = 0; i < piece.polygon.size(); ++i)
-        join(glue, strip(piece.polygon[i], piece.polygon[(i + 1) % piece.polygon.size()], options.craft.min_strip_mm));
+      for (const auto& [one, other] : {std::pair{&piece, &host}, std::pair{&host, &piece}}) {
+        Region beside = to_region(offset(to_paths({other->polygon}), width));
+        Region own;
+        join(own, one->polygon);
+        beside.intersection(own);
+        glue.join(beside);
+      }
     }
     for (const Patch* p : {&piece, &host})
       if (croppable(*p)) {
