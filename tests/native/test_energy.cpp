@@ -103,7 +103,41 @@ TEST(Energy, SeenFlipCountsTheSameFaceTwiceOnlyWhereAPictureShowsIt) {
   const Fixture once(source, without(target, 0, -80, 60, -20), "seen_flip_once");
   const EnergyTerms o = EnergyModel(once.source, once.target, seen).evaluate(bare("pm_root"));
   EXPECT_NEAR(o.seen_flip, 5000.0 / 6750.0, 0.005);
-  EXPECT_NEAR(o.objective, seen_objective(o.Ec, o.seen_flip, o.seen_iou, seen), 1e-12);
+  EXPECT_NEAR(o.objective, seen_objective(o.seen_flip, o.seen_iou, seen), 1e-12);
+}
+
+TEST(Energy, SeenIouKeepsOnlyRedundantPaperTheOtherPictureShows) {
+  // The source lacks the band 25 < y < 35. At t = 0 the coupler covers it
+  // over the rocker T4; at t = 1 the coupler's band lies at -35 < y < -25
+  // and T4's, flipped about y = 10, at -15 < y < -5, both seen there and
+  // away from their hinges.
+  auto without_band = [](auto picture, double y0, double y1) {
+    return [=](double x, double y) { return picture(x, y) && !(y > y0 && y < y1); };
+  };
+  const auto source = without_band(rectangle(-50, -40, 50, 40), 25, 35);
+  EnergyOptions seen = fine();
+  seen.objective = Objective::Seen;
+  // The target shows the band: refinement keeps it, the first state's IoU
+  // stays 7000 / 8000.
+  const Fixture shown(source, rectangle(-50, -70, 50, 10), "seen_iou_shown");
+  const EnergyTerms s = EnergyModel(shown.source, shown.target, seen).evaluate(bare("pm_root"));
+  ASSERT_TRUE(s.valid && s.complete);
+  EXPECT_NEAR(s.seen_iou[0], 0.875, 0.01);
+  EXPECT_NEAR(s.seen_iou[1], 1.0, 0.01);
+  // The target shows the coupler's band but not T4's: T4 alone keeps it.
+  const auto target = without_band(rectangle(-50, -70, 50, 10), -35, -25);
+  const Fixture under(source, target, "seen_iou_under");
+  const EnergyTerms u = EnergyModel(under.source, under.target, seen).evaluate(bare("pm_root"));
+  EXPECT_NEAR(u.seen_iou[0], 0.875, 0.01);
+  EXPECT_NEAR(u.seen_iou[1], 1.0, 0.01);
+  // Neither layer's band shows in the target: refinement cuts it in both
+  // states, where the published Ea counts it.
+  const Fixture hidden(source, without_band(target, -15, -5), "seen_iou_hidden");
+  const EnergyTerms h = EnergyModel(hidden.source, hidden.target, seen).evaluate(bare("pm_root"));
+  EXPECT_NEAR(h.seen_iou[0], 1.0, 0.01);
+  EXPECT_NEAR(h.seen_iou[1], 1.0, 0.01);
+  EXPECT_NEAR(h.redundant[0], 1000.0 / kPatchArea, 0.005);
+  EXPECT_NEAR(h.redundant[1], 2000.0 / kPatchArea, 0.005);
 }
 
 TEST(Energy, RockersThatFlipAreNotPenalised) {

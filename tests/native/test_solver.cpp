@@ -143,6 +143,8 @@ TEST(Solver, RestartsGrowTreesOfTheirOwnOnBudgetsOfTheirOwn) {
   once.fast.restarts = 1;
   SolveOptions twice = quick();
   twice.fast.restarts = 2;
+  // On seed 1 both growths happen to take the same path through this small space.
+  once.seed = twice.seed = 2;
   const SolveResult a = solve(pictures().disk, pictures().triangle, once);
   std::vector<double> fractions;
   const SolveResult b = solve(pictures().disk, pictures().triangle, twice, [&](const Progress& p) {

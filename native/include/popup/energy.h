@@ -15,14 +15,19 @@
 // What the search ranks by (EnergyTerms::objective) is the published E, or,
 // for the default preset, the same sum with Ea replaced by what a reader
 // sees once refinement (refinement.h) has cut the paper no one needs:
-//   Seen = ls (Ec' + ws sum_s (1 - IoU_s)) + (1 - ls) F,
-// IoU_s of the refined silhouette against the pattern and Ec' the shape
-// context of the refined silhouette's outline, both estimated on the
+//   Seen = ls ws sum_s (1 - IoU_s) + (1 - ls) F,
+// IoU_s of the refined silhouette against the pattern, estimated on the
 // rasters: a covered cell outside the pattern stays covered after
 // refinement when some paper there is what the other state shows inside its
-// pattern. (Under Seen, E is the published sum over Ec', not the paper's E;
-// the solver reports the paper's E of its designs separately.) Published Ea weighs redundancy at 0.1 and divides it by the total
+// pattern. Published Ea weighs redundancy at 0.1 and divides it by the total
 // paper area, so stacked paper hides it; 1 - IoU counts it as a reader does.
+// Seen has no shape-context term: it was two thirds of an evaluation's time
+// and bought no IoU (nine bench pairs, seeds 1-6, three growths: mean IoU
+// 0.867 with the refined outline's Ec, 0.865 without, the worse state of
+// a design 0.816 against 0.819, at a third of the time), so the search
+// spends that time on more growths (solver.h). Under Seen, Ec is not
+// computed and E leaves it out; the solver reports the paper's E of its
+// designs separately.
 // F is the flip term as a reader meets it: Ef's paper (seen from the same
 // side at the same point in both states) where it lies inside a picture in
 // either state, over the pictures' mean area. There one state shows the
@@ -57,7 +62,7 @@ constexpr double kInvalidEnergy = 1e6;
 
 enum class Objective {
   Published,  // the paper's E
-  Seen        // E with Ea replaced by the refined silhouette's IoU deficit, Ef by F
+  Seen        // the refined silhouette's IoU deficit and F, the flip term a reader meets
 };
 
 struct EnergyOptions {
@@ -75,8 +80,8 @@ struct EnergyOptions {
   bool check_collisions = true;
 };
 
-// The Seen sum from its terms: ls (Ec + ws sum_s (1 - iou_s)) + (1 - ls) flip.
-double seen_objective(double ec, double flip, const double iou[2], const EnergyOptions& options);
+// The Seen sum from its terms: ls ws sum_s (1 - iou_s) + (1 - ls) flip.
+double seen_objective(double flip, const double iou[2], const EnergyOptions& options);
 
 // What the area and flip terms count on the two rasters: per state the
 // pixels covered outside the pattern and the pattern's pixels left bare, and
@@ -94,14 +99,6 @@ struct AreaCounts {
 };
 AreaCounts area_counts(const Mechanism& mechanism, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
                        const std::vector<unsigned char> masks[2]);
-// The view of flat state `state` once refined: the covered cells outside its
-// pattern are cleared unless some paper there is what the other state shows
-// inside its pattern, a hinge strip or a slide patch (what refinement.h
-// keeps, less its other craft limits); `kept` counts those left.
-VisibilityRaster refined_view(const Mechanism& mechanism, const FlatLayout layouts[2],
-                              const VisibilityRaster rasters[2], const std::vector<unsigned char> masks[2], int state,
-                              long& kept);
-
 // The two patterns as the energy sees them: masks on the evaluation grid and
 // outline descriptors, computed once per solve and shared by every
 // evaluation (read-only, so safe across threads).

@@ -74,7 +74,11 @@ struct FastGrowthOptions {
   // 4000 (with 15 root generations), against 0.788 for one of 10000. With
   // the ground's paper reaching past its hinges (search_space.h), 3 growths
   // of 8000 against 2: 0.865 against 0.855, 33 states under 0.85 against 40.
-  int restarts = 3;
+  // Once the seen objective left out the shape context (energy.h), an
+  // evaluation took a third of the time: 8 growths against 3, 0.875
+  // against 0.865, 27 states under 0.85 against 32, the tenth percentile
+  // state 0.736 against 0.692, in about the time 3 took before.
+  int restarts = 8;
   // The best screened ways refined side by side: first the new node's genes
   // alone, broadly, then all genes together, finely.
   int refine_candidates = 3;
@@ -145,12 +149,13 @@ struct SolveOptions {
   double final_collision_step_mm = 0.1;
   PaperGaOptions ga;
   FastGrowthOptions fast;
-  // How much the refined silhouette's IoU deficit weighs against the shape
-  // context in the fast preset's objective (energy.h, Objective::Seen).
-  // Measured on the nine bench pairs: 2.5 and 4 give the same mean IoU
-  // (0.79), and at 4 the worst state's is 0.65 instead of 0.58; an earlier
-  // version of the estimate did clearly worse at 1 than at 2.5. Six seeds
-  // of three growths: 8 gives a mean of 0.858 against 0.865 at 4.
+  // How much the refined silhouette's IoU deficit weighs against the flip
+  // term in the fast preset's objective (energy.h, Objective::Seen).
+  // Measured on the nine bench pairs while the objective still had a shape
+  // context term: 2.5 and 4 give the same mean IoU (0.79), and at 4 the
+  // worst state's is 0.65 instead of 0.58; an earlier version of the
+  // estimate did clearly worse at 1 than at 2.5. Six seeds of three
+  // growths: 8 gives a mean of 0.858 against 0.865 at 4.
   double fast_seen_weight = 4.0;
 
   // Throws popup::Error naming the option and its allowed range.

@@ -47,7 +47,7 @@ Finished finish(const Solution& solution, const Design& common, const Pattern& s
   const EnergyTerms& e = solution.energy;
   const bool free = e.collision_free && e.valid;
   if (options.solve.preset == Preset::Fast) {
-    f.rank = seen_objective(e.Ec, e.seen_flip, design.fidelity->iou, final_energy_options(options.solve));
+    f.rank = seen_objective(e.seen_flip, design.fidelity->iou, final_energy_options(options.solve));
   } else {
     f.rank = e.E;
   }

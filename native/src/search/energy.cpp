@@ -23,6 +23,58 @@ Eigen::Vector4d frame_for(const Pattern& a, const Pattern& b, double margin_frac
   return box + Eigen::Vector4d(-margin, -margin, margin, margin);
 }
 
+// The covered cells of flat state `state` outside its pattern that stay
+// covered once refined: where some paper there is what the other state
+// shows inside its pattern, a hinge strip or a slide patch (what
+// refinement.h keeps, less its other craft limits).
+long refined_redundant_cells(const Mechanism& m, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
+                             const std::vector<unsigned char> masks[2], int state) {
+  const int other = 1 - state;
+  const VisibilityRaster& view = rasters[state];
+  const VisibilityRaster& there = rasters[other];
+  const size_t n = m.patches.size();
+  const std::vector<Pose> end = body_poses(m, 1.0);
+  std::vector<Eigen::AlignedBox2d> boxes(n);
+  std::vector<Pose> to_other(n);
+  // Refinement keeps a strip of the craft limit's width along each hinge.
+  const double strip = CraftLimits{}.min_strip_mm;
+  std::vector<std::vector<const Hinge*>> hinges(n);
+  for (const Hinge& h : m.hinges)
+    for (int side = 0; side < 2; ++side)
+      if (h.patches[side] >= 0) hinges[static_cast<size_t>(h.patches[side])].push_back(&h);
+  for (size_t q = 0; q < n; ++q) {
+    for (const Vec2& v : layouts[state].polygons[q]) boxes[q].extend(v);
+    // Where a point of patch q seen here lies in the other state (the
+    // untransformed state is the flat layout itself).
+    const Pose& pose = end[static_cast<size_t>(m.patches[q].body)];
+    to_other[q] = state == 0 ? pose : pose.inverse();
+  }
+  long kept = 0;
+  for (int y = 0; y < view.height; ++y)
+    for (int x = 0; x < view.width; ++x) {
+      const size_t k = static_cast<size_t>(y) * view.width + x;
+      if (view.patch[k] < 0 || masks[state][k]) continue;
+      const Vec2 point = view.pixel_centre(x, y);
+      bool needed = false;
+      for (size_t q = 0; q < n && !needed; ++q) {
+        if (boxes[q].isEmpty() || !boxes[q].contains(point) || !contains(layouts[state].polygons[q], point)) continue;
+        // Refinement leaves slide patches whole.
+        needed = m.patches[q].role == PatchRole::Slide;
+        if (needed) break;
+        const Vec3 p = to_other[q] * lift(point);
+        const Vec2 flat = state == 0 ? point : Vec2(p.x(), p.y());
+        for (const Hinge* h : hinges[q]) needed = needed || distance_to_segment(flat, h->line[0], h->line[1]) <= strip;
+        if (needed) break;
+        const long cell = there.index_at(Vec2(p.x(), p.y()));
+        if (cell < 0) continue;
+        const size_t c = static_cast<size_t>(cell);
+        needed = there.patch[c] == static_cast<int>(q) && masks[other][c];
+      }
+      kept += needed;
+    }
+  return kept;
+}
+
 }  // namespace
 
 Polygon2 covered_outline(const VisibilityRaster& r) {
@@ -143,59 +195,6 @@ AreaCounts area_counts(const Mechanism& m, const FlatLayout layouts[2], const Vi
   return counts;
 }
 
-VisibilityRaster refined_view(const Mechanism& m, const FlatLayout layouts[2], const VisibilityRaster rasters[2],
-                              const std::vector<unsigned char> masks[2], int state, long& kept) {
-  const int other = 1 - state;
-  VisibilityRaster view = rasters[state];
-  const VisibilityRaster& there = rasters[other];
-  const size_t n = m.patches.size();
-  const std::vector<Pose> end = body_poses(m, 1.0);
-  std::vector<Eigen::AlignedBox2d> boxes(n);
-  std::vector<Pose> to_other(n);
-  // Refinement keeps a strip of the craft limit's width along each hinge.
-  const double strip = CraftLimits{}.min_strip_mm;
-  std::vector<std::vector<const Hinge*>> hinges(n);
-  for (const Hinge& h : m.hinges)
-    for (int side = 0; side < 2; ++side)
-      if (h.patches[side] >= 0) hinges[static_cast<size_t>(h.patches[side])].push_back(&h);
-  for (size_t q = 0; q < n; ++q) {
-    for (const Vec2& v : layouts[state].polygons[q]) boxes[q].extend(v);
-    // Where a point of patch q seen here lies in the other state (the
-    // untransformed state is the flat layout itself).
-    const Pose& pose = end[static_cast<size_t>(m.patches[q].body)];
-    to_other[q] = state == 0 ? pose : pose.inverse();
-  }
-  kept = 0;
-  for (int y = 0; y < view.height; ++y)
-    for (int x = 0; x < view.width; ++x) {
-      const size_t k = static_cast<size_t>(y) * view.width + x;
-      if (view.patch[k] < 0 || masks[state][k]) continue;
-      const Vec2 point = view.pixel_centre(x, y);
-      bool needed = false;
-      for (size_t q = 0; q < n && !needed; ++q) {
-        if (boxes[q].isEmpty() || !boxes[q].contains(point) || !contains(layouts[state].polygons[q], point)) continue;
-        // Refinement leaves slide patches whole.
-        needed = m.patches[q].role == PatchRole::Slide;
-        if (needed) break;
-        const Vec3 p = to_other[q] * lift(point);
-        const Vec2 flat = state == 0 ? point : Vec2(p.x(), p.y());
-        for (const Hinge* h : hinges[q]) needed = needed || distance_to_segment(flat, h->line[0], h->line[1]) <= strip;
-        if (needed) break;
-        const long cell = there.index_at(Vec2(p.x(), p.y()));
-        if (cell < 0) continue;
-        const size_t c = static_cast<size_t>(cell);
-        needed = there.patch[c] == static_cast<int>(q) && masks[other][c];
-      }
-      if (needed) {
-        ++kept;
-      } else {
-        view.patch[k] = -1;
-        view.face[k] = 0;
-      }
-    }
-  return view;
-}
-
 void EnergyModel::add_area_terms(const AreaCounts& counts, double cell_area, EnergyTerms& terms) const {
   double ea = 0.0;
   for (int st = 0; st < 2; ++st) {
@@ -224,12 +223,12 @@ void EnergyModel::total(EnergyTerms& terms) const {
     terms.objective = terms.E;
     return;
   }
-  terms.objective = seen_objective(terms.Ec, terms.seen_flip, terms.seen_iou, options_);
+  terms.objective = seen_objective(terms.seen_flip, terms.seen_iou, options_);
 }
 
-double seen_objective(double ec, double flip, const double iou[2], const EnergyOptions& options) {
+double seen_objective(double flip, const double iou[2], const EnergyOptions& options) {
   const double ls = options.shape_weight;
-  return ls * (ec + options.seen_weight * ((1.0 - iou[0]) + (1.0 - iou[1]))) + (1.0 - ls) * flip;
+  return ls * options.seen_weight * ((1.0 - iou[0]) + (1.0 - iou[1])) + (1.0 - ls) * flip;
 }
 
 std::optional<ShapeDescriptor> EnergyModel::describe_covered(const VisibilityRaster& raster) const {
@@ -276,18 +275,12 @@ EnergyTerms EnergyModel::evaluate(const Mechanism& m, double give_up_at) const {
   const VisibilityRaster rasters[2] = {visibility(layouts[0], options_.raster_mm, bounds_),
                                        visibility(layouts[1], options_.raster_mm, bounds_)};
   AreaCounts counts = area_counts(m, layouts, rasters, masks_);
-  if (options_.objective == Objective::Seen) {
-    // The shape a reader sees is the refined one: its outline is matched.
-    const VisibilityRaster refined[2] = {refined_view(m, layouts, rasters, masks_, 0, counts.refined_redundant[0]),
-                                         refined_view(m, layouts, rasters, masks_, 1, counts.refined_redundant[1])};
-    add_area_terms(counts, cell_area, terms);
-    if (give_up(terms, give_up_at)) return terms;
-    add_shape_term(refined, terms, give_up_at);
-  } else {
-    add_area_terms(counts, cell_area, terms);
-    if (give_up(terms, give_up_at)) return terms;
-    add_shape_term(rasters, terms, give_up_at);
-  }
+  if (options_.objective == Objective::Seen)
+    for (int st = 0; st < 2; ++st) counts.refined_redundant[st] = refined_redundant_cells(m, layouts, rasters, masks_, st);
+  add_area_terms(counts, cell_area, terms);
+  if (give_up(terms, give_up_at)) return terms;
+  // Seen leaves the shape context out (energy.h): it is most of the cost.
+  if (options_.objective == Objective::Published) add_shape_term(rasters, terms, give_up_at);
   if (give_up(terms, give_up_at)) return terms;
   terms.collision_free = true;
   if (options_.check_collisions) {
