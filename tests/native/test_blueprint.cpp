@@ -333,8 +333,11 @@ TEST_P(BlueprintLayout, HingeMarksAreOnTheFaceTheHingedPieceOpensTowards) {
       for (const Piece* target : pieces_of_patch(destination))
         for (const GlueMark& mark : target->marks) {
           if (mark.label != tab.label) continue;
-          const double on_front = overlap_area(mark.outline, faces[0]->outline);
-          const double on_back = overlap_area(mark.outline, faces[1]->outline);
+          // On the faces of the piece the mark is drawn on: a piece printed
+          // apart is two, each laid out on its own.
+          double on_front = 0.0, on_back = 0.0;
+          for (const PieceFace& face : target->faces)
+            (face.face > 0 ? on_front : on_back) += overlap_area(mark.outline, face.outline);
           const bool on_front_face = GetParam().duplex ? mark.side > 0 : on_front > on_back;  // duplex: one layer
           EXPECT_EQ(on_front_face, z > 0) << tab.label << " on " << target->name;
         }
