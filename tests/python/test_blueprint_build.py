@@ -28,7 +28,7 @@ def laid_out(cli, tmp_path_factory):
     out = tmp_path_factory.mktemp("built")
     design = out / "balloon-rocket.json"
     solved = subprocess.run([cli, "solve", str(PICTURES / "balloon.png"), str(PICTURES / "rocket.png"), "-o", str(design),
-                             "--seed", "5"], capture_output=True, text=True, timeout=600)
+                             "--seed", "2"], capture_output=True, text=True, timeout=600)
     assert solved.returncode == 0, solved.stderr
     nodes = json.loads(design.read_text())["linkage_tree"]["nodes"]
     assert any(n["type"] == "SM" for n in nodes), "these tests need a slide: pick a seed whose design has one"
