@@ -35,10 +35,11 @@ inline Eigen::Vector4d page_colour() { return {0.93, 0.91, 0.86, 1.0}; }
 struct PaintOptions {
   double dpi = 300.0;        // 300 for print, less for a preview
   // Page by default: from above, the add-on's renders of the ten bench
-  // designs (seed 1) differ from the pictures laid on the page by 0.046
-  // (mean absolute RGB, 0..1) against 0.060 with the average colour, lower
-  // on all 20 flat states (scripts/redundant_paint_study.py; 0.059 against
-  // 0.073 on the designs of an earlier search).
+  // designs (seed 1) differ from the pictures laid on the page by 0.041
+  // (mean absolute RGB, 0..1) against 0.055 with the average colour, lower
+  // on 19 of the 20 flat states (scripts/redundant_paint_study.py; 0.046
+  // against 0.060, and 0.059 against 0.073, on the designs of earlier
+  // searches).
   RedundantPaint redundant = RedundantPaint::Page;
   double visibility_mm = 0.25;  // resolution of the visibility rasters behind the rules
 };
