@@ -269,18 +269,18 @@ Polygon2 on_the_patch(Polygon2 outline, const Polygon2& patch) {
   // millimetre are left that no knife follows.
   constexpr double kJogMm = 0.05;
   for (Vec2& v : outline) {
-    double best = kJogMm;
     Vec2 snapped = v;
+    double corner_distance = kJogMm;
     for (const Vec2& corner : patch)
-      if ((corner - v).norm() < best) best = (corner - v).norm(), snapped = corner;
-    best = kSnap;
+      if ((corner - v).norm() < corner_distance) corner_distance = (corner - v).norm(), snapped = corner;
+    double edge_distance = kSnap;
     if (snapped == v)
       for (size_t i = 0; i < patch.size(); ++i) {
         const Vec2& a = patch[i];
         const Vec2& b = patch[(i + 1) % patch.size()];
         const Vec2 e = b - a;
         const Vec2 foot = a + std::clamp((v - a).dot(e) / e.squaredNorm(), 0.0, 1.0) * e;
-        if ((foot - v).norm() < best) best = (foot - v).norm(), snapped = foot;
+        if ((foot - v).norm() < edge_distance) edge_distance = (foot - v).norm(), snapped = foot;
       }
     v = snapped;
   }
