@@ -6,10 +6,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <functional>
 
 #include "popup/error.h"
 #include "popup/solver.h"
+#include "search/fast_growth.h"
+#include "search/search_evaluator.h"
 #include "support.h"
 
 namespace popup {
@@ -127,7 +130,7 @@ TEST(Solver, ReportsRankedCollisionFreeDesignsWithTheirRealEnergy) {
     if (i > 0) {
       // Ranked by what the fast preset searches by (its objective), not by the paper's E beside it.
       EXPECT_LE(r.solutions[i - 1].energy.objective, s.energy.objective);
-      EXPECT_NE(r.solutions[i - 1].configuration.describe(), s.configuration.describe());
+      EXPECT_NE(r.solutions[i - 1].tree.encode(), s.tree.encode());
     }
     // The energy reported is the design's own, recomputed from scratch.
     EnergyOptions e;
@@ -163,6 +166,41 @@ TEST(Solver, RestartsGrowTreesOfTheirOwnOnBudgetsOfTheirOwn) {
   EXPECT_LT(fractions[fractions.size() / 3], 0.6);
   EXPECT_GE(fractions.back(), 0.9);
   EXPECT_LE(*std::max_element(fractions.begin(), fractions.end()), 1.0);
+}
+
+// The alternatives are designs of their own: other growths' trees, not the
+// winning tree with its last node swapped (what the archive's next best are).
+TEST(Solver, TheDesignsReportedAreTheGrowthsTreesBestFirst) {
+  SolveOptions o = quick();
+  o.fast.restarts = 4;
+  o.fast.refine_candidates = 3;  // the last growth step leaves close neighbours in the archive
+  o.alternatives = 3;
+  o.seed = 2;
+  const EnergyModel model(pictures().disk, pictures().triangle, search_energy_options(o));
+  const SearchSpace space = search_space(pictures().disk, pictures().triangle, o);
+  EvaluatorOptions e;
+  e.build.constraint_samples = o.search_constraint_samples;
+  Evaluator evaluator(model, space, e, {}, std::chrono::steady_clock::now());
+  FastGrowth(evaluator, o.fast, o.max_mechanisms, o.max_extended, o.alternatives, o.seed).run();
+  const std::vector<Candidate>& grown = evaluator.finalists();
+  ASSERT_EQ(grown.size(), 4u);
+  for (size_t i = 1; i < grown.size(); ++i) EXPECT_FALSE(grown[i].score < grown[i - 1].score);
+  // Each finalist is its growth's own, not one tree's neighbours: no two share a root.
+  for (size_t i = 0; i < grown.size(); ++i)
+    for (size_t j = 0; j < i; ++j) {
+      const std::vector<double> a = decode(grown[i].configuration, grown[i].genes, space).nodes[0].parameters;
+      const std::vector<double> b = decode(grown[j].configuration, grown[j].genes, space).nodes[0].parameters;
+      EXPECT_NE(a, b) << i << " " << j;
+    }
+  // solve reports those growths' trees, whatever the archive's next best.
+  const SolveResult r = solve(pictures().disk, pictures().triangle, o);
+  ASSERT_EQ(r.solutions.size(), 3u);
+  for (const Solution& s : r.solutions) {
+    const bool grown_here = std::any_of(grown.begin(), grown.end(), [&](const Candidate& c) {
+      return decode(c.configuration, c.genes, space).encode() == s.tree.encode();
+    });
+    EXPECT_TRUE(grown_here) << s.configuration.describe();
+  }
 }
 
 TEST(Solver, ProgressIsReportedAndCancellationKeepsTheBestSoFar) {

@@ -92,8 +92,9 @@ def test_alternatives_are_ranked_and_distinct(solved):
     assert ranks == sorted(ranks)
     for a in alternatives:  # each carries its own refined outlines
         assert all(set(o) == {"patch", "polygon"} for o in a.get("outlines", []))
-    configurations = [design["solve"]["configuration"]] + [a["configuration"] for a in alternatives]
-    assert len(set(configurations)) == len(configurations)
+    # Each its own design (two growths may reach one configuration by different trees).
+    trees = [json.dumps(t, sort_keys=True) for t in [design["linkage_tree"]] + [a["linkage_tree"] for a in alternatives]]
+    assert len(set(trees)) == len(trees)
 
 
 def test_fidelity_is_what_a_raster_of_the_flat_states_shows(solved):

@@ -68,7 +68,8 @@ struct FastGrowthOptions {
   int aimed_samples = 3;
   long long evaluation_budget = 8000;  // a growth stops once this many are spent
   // Independent growths, each from a root of its own on a budget of its
-  // own; the best grown tree is polished. Where a growth lands varies more
+  // own; the best grown trees, as many as the designs reported, are
+  // polished and reported, best first. Where a growth lands varies more
   // than any setting moves it: on the nine bench pairs over seeds 1-6, mean
   // IoU 0.814 for 2 growths of 8000, 0.804 for 3 of 5000 and 0.806 for 4 of
   // 4000 (with 15 root generations), against 0.788 for one of 10000. With
@@ -93,7 +94,11 @@ struct FastGrowthOptions {
   // energy of the tree without it.
   double min_gain = 1e-3;
   double min_relative_gain = 0.01;
-  // The grown tree's last polish: every gene, small steps.
+  // Each reported tree's last polish: every gene, small steps. Before the
+  // alternatives were other growths (the best growth's tree with its last
+  // node swapped), only the best tree was polished; polishing three costs
+  // 1.5% more evaluations. On the nine bench pairs over seeds 1-6 the mean
+  // IoU is 0.878 either way, with 23 states under 0.85 against 26.
   int polish_population = 24;
   int polish_generations = 20;
   double polish_step = 0.02;

@@ -84,9 +84,9 @@ Genes FastGrowth::aimed_genes(const SeenNow& seen, const NodeSpec& spec, double 
 }
 
 FastGrowth::FastGrowth(Evaluator& evaluator, const FastGrowthOptions& options, int max_mechanisms, int max_extended,
-                       std::uint64_t seed)
+                       int designs_wanted, std::uint64_t seed)
     : evaluator_(evaluator), options_(options), max_mechanisms_(max_mechanisms), max_extended_(max_extended),
-      rng_(seed) {}
+      designs_wanted_(designs_wanted), rng_(seed) {}
 
 Genes FastGrowth::random_genes(int n) {
   Genes g(static_cast<size_t>(n));
@@ -146,13 +146,23 @@ Candidate FastGrowth::best_root() {
 
 void FastGrowth::run() {
   evaluator_.plan(options_.restarts * options_.evaluation_budget);
-  Candidate best;
+  std::vector<Candidate> grown;  // best first
+  const auto by_score = [](const Candidate& a, const Candidate& b) { return a.score < b.score; };
   for (int r = 0; r < options_.restarts; ++r) {
     const long long budget_end = evaluator_.evaluations() + options_.evaluation_budget;  // the root's included
-    const Candidate grown = grow(best_root(), budget_end);
-    if (best.configuration.nodes.empty() || grown.score < best.score) best = grown;
+    grown.push_back(grow(best_root(), budget_end));
+    std::stable_sort(grown.begin(), grown.end(), by_score);
+    evaluator_.set_finalists(grown);
   }
-  polish(best);
+  const size_t polished = std::min(grown.size(), static_cast<size_t>(designs_wanted_));
+  evaluator_.plan(evaluator_.evaluations() +
+                  static_cast<long long>(polished) * options_.polish_population * options_.polish_generations);
+  for (size_t k = 0; k < polished; ++k) {
+    grown[k] = polish(grown[k]);
+    evaluator_.set_finalists(grown);  // a stop keeps those polished so far
+  }
+  std::stable_sort(grown.begin(), grown.end(), by_score);
+  evaluator_.set_finalists(grown);
 }
 
 Candidate FastGrowth::grow(Candidate current, long long budget_end) {
@@ -214,11 +224,9 @@ Candidate FastGrowth::grow(Candidate current, long long budget_end) {
   return current;
 }
 
-void FastGrowth::polish(const Candidate& current) {
-  evaluator_.plan(evaluator_.evaluations() +
-                  static_cast<long long>(options_.polish_population) * options_.polish_generations);
-  evolve(current.configuration, current.genes, all_genes(current.configuration), false, options_.polish_population,
-         options_.polish_generations, options_.polish_step);
+Candidate FastGrowth::polish(const Candidate& current) {
+  return evolve(current.configuration, current.genes, all_genes(current.configuration), false,
+                options_.polish_population, options_.polish_generations, options_.polish_step);
 }
 
 }  // namespace popup

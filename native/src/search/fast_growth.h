@@ -1,7 +1,7 @@
 // The fast preset's strategy: the better of the two roots, then the tree
 // grown one node at a time while a node pays for itself and the budget
-// lasts; that again from a new root for each restart, and the best tree
-// grown polished. Each way of growing by one node is screened on a few random
+// lasts; that again from a new root for each restart, and the best trees
+// grown polished and put forward as the design and its alternatives. Each way of growing by one node is screened on a few random
 // placements, an EP also on a few aimed at the picture still bare (all of
 // them one batch); only the most promising are refined
 // by evolution strategies (evolution_strategy.h) over the new node's genes
@@ -22,15 +22,17 @@ namespace popup {
 
 class FastGrowth {
  public:
+  // `designs_wanted`: how many of the grown trees are polished.
   FastGrowth(Evaluator& evaluator, const FastGrowthOptions& options, int max_mechanisms, int max_extended,
-             std::uint64_t seed);
-  // Throws SearchStopped; what was found so far is in the evaluator's archive.
+             int designs_wanted, std::uint64_t seed);
+  // Throws SearchStopped; what was found so far is in the evaluator's
+  // archive, and each growth finished is among its finalists.
   void run();
 
  private:
   Evaluator& evaluator_;
   FastGrowthOptions options_;
-  int max_mechanisms_, max_extended_;
+  int max_mechanisms_, max_extended_, designs_wanted_;
   std::mt19937_64 rng_;
 
   // The better of the two roots, each evolved from random genes.
@@ -38,7 +40,7 @@ class FastGrowth {
   // Grows the tree from `current` until no node pays or the evaluations
   // counted reach `budget_end`.
   Candidate grow(Candidate current, long long budget_end);
-  void polish(const Candidate& current);
+  Candidate polish(const Candidate& current);
   Evolution evolution(const Configuration& c, const Genes& start, const std::vector<int>& active, bool randomise,
                       int lambda, int generations, double step);
   // Runs the evolutions side by side: each generation of all of them is one batch.

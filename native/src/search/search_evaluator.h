@@ -108,6 +108,13 @@ class Evaluator {
   // The best design of every configuration evaluated, by description, and the best overall.
   const std::map<std::string, Candidate>& archive() const { return archive_; }
   const Candidate& best() const { return best_; }
+  // The designs a strategy puts forward to be reported ahead of the
+  // archive's best. The archive keeps one design per configuration, and its
+  // best few are the winning tree with its last node swapped; the fast
+  // preset puts forward its growths' trees instead, so that the
+  // alternatives are designs of their own.
+  void set_finalists(std::vector<Candidate> finalists) { finalists_ = std::move(finalists); }
+  const std::vector<Candidate>& finalists() const { return finalists_; }
 
   const EnergyModel& model() const { return model_; }
   const SearchSpace& space() const { return space_; }
@@ -133,6 +140,7 @@ class Evaluator {
   bool cancelled_ = false, timed_out_ = false;
   std::map<std::string, Candidate> archive_;
   Candidate best_;
+  std::vector<Candidate> finalists_;
 
   Score evaluate_one(const Trial& trial) const;
   void evaluate_on_gpu(const std::vector<Trial>& trials, size_t begin, size_t end, std::vector<Score>& scores);

@@ -1,6 +1,7 @@
 #include "popup/solver.h"
 
 #include <algorithm>
+#include <iterator>
 #include <chrono>
 #include <optional>
 #include <thread>
@@ -192,7 +193,9 @@ class Search {
     SolveResult result;
     try {
       if (options_.preset == Preset::Fast)
-        FastGrowth(evaluator_, options_.fast, options_.max_mechanisms, options_.max_extended, options_.seed).run();
+        FastGrowth(evaluator_, options_.fast, options_.max_mechanisms, options_.max_extended, options_.alternatives,
+                   options_.seed)
+            .run();
       else
         PaperGeneticAlgorithm(evaluator_, options_.ga, options_.max_mechanisms, options_.max_extended, options_.seed)
             .run();
@@ -218,14 +221,21 @@ class Search {
   SearchSpace space_;
   Evaluator evaluator_;
 
-  // The designs reported: the best of the distinct configurations, with the
-  // real energy (full motion checks, fine collision sampling).
+  // The designs reported: the strategy's finalists, then the best of the
+  // other configurations, with the real energy (full motion checks, fine
+  // collision sampling).
   std::vector<Solution> finalise() {
     const unsigned threads = evaluator_.threads();
-    std::vector<Candidate> ranked;
+    std::vector<Candidate> ranked, archived;
+    for (const Candidate& c : evaluator_.finalists())
+      if (c.score.tier < 2) ranked.push_back(c);
+    const size_t finalists = ranked.size();
     for (const auto& entry : evaluator_.archive())
-      if (entry.second.score.tier < 2) ranked.push_back(entry.second);
-    std::stable_sort(ranked.begin(), ranked.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+      if (entry.second.score.tier < 2) archived.push_back(entry.second);
+    std::stable_sort(archived.begin(), archived.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+    for (const Candidate& c : archived)
+      if (std::none_of(ranked.begin(), ranked.end(), [&](const Candidate& f) { return f.genes == c.genes; }))
+        ranked.push_back(c);
     // Designs that fail the full checks drop out; look a little further down
     // the ranking for enough that pass.
     const size_t wanted = static_cast<size_t>(std::max(kCheckedPerAlternative * options_.alternatives, kLeastChecked));
@@ -256,11 +266,17 @@ class Search {
       evaluator_.report_done();
       if (evaluator_.cancelled() && have_one) break;
     }
-    std::vector<Solution> out;
-    for (auto& c : checked)
-      if (c) out.push_back(std::move(*c));
+    // Collision-free designs first; among them the finalists, then the
+    // others, each by its real energy.
+    std::vector<Solution> out, others;
+    for (size_t i = 0; i < checked.size(); ++i)
+      if (checked[i]) (i < finalists ? out : others).push_back(std::move(*checked[i]));
+    const auto by_energy = [](const Solution& a, const Solution& b) { return score_of(a.energy) < score_of(b.energy); };
+    std::stable_sort(out.begin(), out.end(), by_energy);
+    std::stable_sort(others.begin(), others.end(), by_energy);
+    out.insert(out.end(), std::make_move_iterator(others.begin()), std::make_move_iterator(others.end()));
     std::stable_sort(out.begin(), out.end(),
-                     [](const Solution& a, const Solution& b) { return score_of(a.energy) < score_of(b.energy); });
+                     [](const Solution& a, const Solution& b) { return score_of(a.energy).tier < score_of(b.energy).tier; });
     if (static_cast<int>(out.size()) > options_.alternatives) out.resize(static_cast<size_t>(options_.alternatives));
     return out;
   }
