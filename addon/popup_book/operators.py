@@ -260,6 +260,22 @@ class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
 
     number: IntProperty(name="Design", min=1, default=1, description="Which ranked design, 1 the best")
 
+    @classmethod
+    def description(cls, context, properties):
+        """The ranked design's energy and configuration, which its row in the panel leaves out."""
+        root = active_root(context)
+        alternatives = json.loads(root.popup.alternatives or "[]") if root is not None else []
+        if not 1 <= properties.number <= len(alternatives):
+            return cls.__doc__
+        alternative = alternatives[properties.number - 1]
+        energy = alternative.get("energy") or {}
+        text = "Rebuild the pop-up from ranked design %d" % properties.number
+        if energy.get("E") is not None:
+            text += ".\nEnergy %.4f, %s" % (energy["E"], "collision-free" if energy.get("collision_free") else "colliding")
+        if alternative.get("configuration"):
+            text += ".\n" + alternative["configuration"]
+        return text
+
     @reported
     def execute(self, context):
         root = require_root(context)

@@ -113,6 +113,19 @@ def _fidelity_text(fidelity):
     return "" if not iou else "IoU %.2f / %.2f" % tuple(iou)
 
 
+def _ranked_text(number, alternative):
+    """A ranked design's row: short enough for a narrow sidebar, which cuts
+    a row's middle. The energy (where there is no fidelity to show) and the
+    configuration are in the button's tooltip."""
+    parts = ["%d." % number, _fidelity_text(alternative.get("fidelity"))
+             or "E %s" % _energy_text(alternative.get("energy"))]
+    if alternative.get("patches") is not None:
+        parts.append("%d patches" % alternative["patches"])
+    if not (alternative.get("energy") or {}).get("collision_free"):
+        parts.append("collides")
+    return "  ".join(parts)
+
+
 class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
     bl_label = ""  # the header names the pop-up (draw_header)
     bl_idname = "POPUP_PT_popup"
@@ -191,15 +204,8 @@ class POPUP_PT_ranked(_Sidebar, bpy.types.Panel):
         root = operators.active_root(context)
         col = self.layout.column(align=True)
         for k, alternative in enumerate(json.loads(root.popup.alternatives)):
-            energy = alternative.get("energy") or {}
-            parts = ["%d." % (k + 1), "E %s" % _energy_text(energy)]
-            if alternative.get("patches") is not None:
-                parts.append("%d patches" % alternative["patches"])
-            parts.append("free" if energy.get("collision_free") else "collides")
-            fidelity = _fidelity_text(alternative.get("fidelity"))
-            if fidelity:
-                parts.append(fidelity)
-            op = col.operator("popup.pick_alternative", text="  ".join(parts), depress=k == root.popup.alternative)
+            op = col.operator("popup.pick_alternative", text=_ranked_text(k + 1, alternative),
+                              depress=k == root.popup.alternative)
             op.number = k + 1
 
 

@@ -481,6 +481,18 @@ def test_ranked_designs_are_numbered_from_one_and_the_best_is_the_built(popup, n
     assert all(isinstance(r["patches"], int) and r["patches"] > 0 for r in ranked)
     prop = bpy.ops.popup.pick_alternative.get_rna_type().properties["number"]
     assert prop.hard_min == 1 and prop.default == 1
+    # Each row's tooltip gives what the row leaves out: its energy and configuration.
+    from popup_book import operators
+
+    class Properties:
+        number = 2
+
+    bpy.context.view_layer.objects.active = popup
+    tooltip = operators.POPUP_OT_pick_alternative.description(bpy.context, Properties)
+    assert "ranked design 2" in tooltip and ranked[1]["configuration"] in tooltip
+    assert ("Energy %.4f" % ranked[1]["energy"]["E"]) in tooltip
+    Properties.number = len(ranked) + 1
+    assert operators.POPUP_OT_pick_alternative.description(bpy.context, Properties).startswith("Rebuild")
 
 
 def test_a_solve_keeps_the_settings_it_started_with(fresh_scene, pictures):
@@ -509,3 +521,10 @@ def test_fidelity_is_shown_where_the_design_has_it(painted, native, fresh_scene)
     assert panel._fidelity_text(ranked[0]["fidelity"]) == "IoU 0.91 / 0.88"
     assert panel._fidelity_text(ranked[1]["fidelity"]) == "IoU 0.80 / 0.70"
     assert panel._fidelity_text(None) == ""
+    # A row leads with what a reader sees; the energy is left to the tooltip
+    # once there is fidelity to show, and to the row only without it.
+    row = panel._ranked_text(2, ranked[1])
+    assert row.startswith("2.  IoU 0.80 / 0.70  %d patches" % ranked[1]["patches"]) and "E " not in row
+    older = dict(ranked[1], fidelity=None)
+    assert panel._ranked_text(2, older).startswith("2.  E %.4f" % ranked[1]["energy"]["E"])
+    assert "collides" in panel._ranked_text(2, dict(ranked[1], energy=dict(ranked[1]["energy"], collision_free=False)))
