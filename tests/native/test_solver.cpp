@@ -203,6 +203,28 @@ TEST(Solver, TheDesignsReportedAreTheGrowthsTreesBestFirst) {
   }
 }
 
+// A search stopped in mid-growth puts forward the best design it met, first,
+// beside the growths it finished.
+TEST(Solver, AStoppedGrowthPutsForwardTheBestDesignMet) {
+  SolveOptions o = quick();
+  o.fast.restarts = 3;
+  const EnergyModel model(pictures().disk, pictures().triangle, search_energy_options(o));
+  const SearchSpace space = search_space(pictures().disk, pictures().triangle, o);
+  EvaluatorOptions e;
+  e.build.constraint_samples = o.search_constraint_samples;
+  int reports = 0;
+  Evaluator whole(model, space, e, [&](const Progress&) { return ++reports > 0; }, std::chrono::steady_clock::now());
+  FastGrowth(whole, o.fast, o.max_mechanisms, o.max_extended, o.alternatives, o.seed).run();
+  // Stops in the last growth, which here meets a better design than the first two.
+  for (const int stop_at : {reports * 3 / 4, reports * 4 / 5, reports * 5 / 6}) {
+    int calls = 0;
+    Evaluator cut(model, space, e, [&](const Progress&) { return ++calls < stop_at; }, std::chrono::steady_clock::now());
+    EXPECT_THROW(FastGrowth(cut, o.fast, o.max_mechanisms, o.max_extended, o.alternatives, o.seed).run(), SearchStopped);
+    ASSERT_FALSE(cut.finalists().empty()) << stop_at;
+    EXPECT_EQ(cut.finalists().front().genes, cut.best().genes) << stop_at;
+  }
+}
+
 TEST(Solver, ProgressIsReportedAndCancellationKeepsTheBestSoFar) {
   SolveOptions o = quick();
   std::vector<Progress> seen;

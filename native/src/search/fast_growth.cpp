@@ -147,22 +147,39 @@ Candidate FastGrowth::best_root() {
 void FastGrowth::run() {
   evaluator_.plan(options_.restarts * options_.evaluation_budget);
   std::vector<Candidate> grown;  // best first
-  const auto by_score = [](const Candidate& a, const Candidate& b) { return a.score < b.score; };
-  for (int r = 0; r < options_.restarts; ++r) {
-    const long long budget_end = evaluator_.evaluations() + options_.evaluation_budget;  // the root's included
-    grown.push_back(grow(best_root(), budget_end));
-    std::stable_sort(grown.begin(), grown.end(), by_score);
+  size_t polishing = ~size_t{0};  // none yet
+  const auto put_forward = [&] {
+    std::stable_sort(grown.begin(), grown.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
     evaluator_.set_finalists(grown);
+  };
+  try {
+    for (int r = 0; r < options_.restarts; ++r) {
+      const long long budget_end = evaluator_.evaluations() + options_.evaluation_budget;  // the root's included
+      grown.push_back(grow(best_root(), budget_end));
+      put_forward();
+    }
+    const size_t polished = std::min(grown.size(), static_cast<size_t>(designs_wanted_));
+    evaluator_.plan(evaluator_.evaluations() +
+                    static_cast<long long>(polished) * options_.polish_population * options_.polish_generations);
+    for (polishing = 0; polishing < polished; ++polishing) {
+      grown[polishing] = polish(grown[polishing]);
+      evaluator_.set_finalists(grown);  // a stop keeps those polished so far
+    }
+    put_forward();
+  } catch (const SearchStopped&) {
+    // The growth or polish cut short may have met the best design yet: it
+    // is put forward too, in place of the tree it was polishing.
+    const Candidate& best = evaluator_.best();
+    if (!best.configuration.nodes.empty() &&
+        std::none_of(grown.begin(), grown.end(), [&](const Candidate& c) { return c.genes == best.genes; })) {
+      if (polishing < grown.size() && grown[polishing].configuration.describe() == best.configuration.describe())
+        grown[polishing] = best;
+      else
+        grown.push_back(best);
+    }
+    put_forward();
+    throw;
   }
-  const size_t polished = std::min(grown.size(), static_cast<size_t>(designs_wanted_));
-  evaluator_.plan(evaluator_.evaluations() +
-                  static_cast<long long>(polished) * options_.polish_population * options_.polish_generations);
-  for (size_t k = 0; k < polished; ++k) {
-    grown[k] = polish(grown[k]);
-    evaluator_.set_finalists(grown);  // a stop keeps those polished so far
-  }
-  std::stable_sort(grown.begin(), grown.end(), by_score);
-  evaluator_.set_finalists(grown);
 }
 
 Candidate FastGrowth::grow(Candidate current, long long budget_end) {

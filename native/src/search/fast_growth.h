@@ -26,7 +26,8 @@ class FastGrowth {
   FastGrowth(Evaluator& evaluator, const FastGrowthOptions& options, int max_mechanisms, int max_extended,
              int designs_wanted, std::uint64_t seed);
   // Throws SearchStopped; what was found so far is in the evaluator's
-  // archive, and each growth finished is among its finalists.
+  // archive, and each growth finished and the best design met are among
+  // its finalists.
   void run();
 
  private:
