@@ -392,6 +392,14 @@ int solve_command(int argc, char** argv) {
     for (const popup::KeptWhole& k : r.kept_whole) std::printf("  patch %d kept whole: %s\n", k.patch, k.why.c_str());
   }
   if (design.fidelity) print_fidelity(*design.fidelity);
+  // Each a design of its own (another growth), kept in the file; the add-on's
+  // Ranked Designs panel builds any of them.
+  for (size_t k = 0; k < design.alternatives.size(); ++k) {
+    const popup::Alternative& a = design.alternatives[k];
+    std::printf("ranked design %zu: ", k + 2);
+    if (a.fidelity) std::printf("IoU %.3f / %.3f, ", a.fidelity->iou[0], a.fidelity->iou[1]);
+    std::printf("%s, %s\n", a.energy.collision_free ? "collision-free" : "COLLIDING", a.configuration.c_str());
+  }
   if (!e.collision_free) {
     std::fprintf(stderr, "popup-book: no collision-free design found; the best attempt, written, collides\n");
     return 1;

@@ -92,6 +92,11 @@ def test_alternatives_are_ranked_and_distinct(solved):
     assert ranks == sorted(ranks)
     for a in alternatives:  # each carries its own refined outlines
         assert all(set(o) == {"patch", "polygon"} for o in a.get("outlines", []))
+    # solve names each, as the file ranks it.
+    for k, a in enumerate(alternatives):
+        iou = a["fidelity"]["iou"]
+        assert ("ranked design %d: IoU %.3f / %.3f, collision-free, %s" % (k + 2, iou[0], iou[1], a["configuration"])
+                in solved[1].stdout)
     # Each its own design (two growths may reach one configuration by different trees).
     trees = [json.dumps(t, sort_keys=True) for t in [design["linkage_tree"]] + [a["linkage_tree"] for a in alternatives]]
     assert len(set(trees)) == len(trees)
