@@ -1,9 +1,10 @@
 // The fast preset's strategy: the better of the two roots, then the tree
 // grown one node at a time while a node pays for itself and the budget
 // lasts; that again from a new root for each restart, and the best trees
-// grown polished and put forward as the design and its alternatives. Each way of growing by one node is screened on a few random
-// placements, an EP also on a few aimed at the picture still bare (all of
-// them one batch); only the most promising are refined
+// grown polished and put forward as the design and its alternatives. Each
+// way of growing by one node is screened on a few random placements, an EP
+// also on a few aimed at the picture still bare (all of them one batch);
+// only the most promising are refined
 // by evolution strategies (evolution_strategy.h) over the new node's genes
 // and then over all of them, side by side. The budget is counted, not
 // timed: same seed, same design.

@@ -1,10 +1,10 @@
 #include "popup/solver.h"
 
 #include <algorithm>
-#include <iterator>
 #include <chrono>
 #include <optional>
 #include <thread>
+#include <utility>
 
 #include "fast_growth.h"
 #include "paper_genetic_algorithm.h"
@@ -267,17 +267,19 @@ class Search {
       if (evaluator_.cancelled() && have_one) break;
     }
     // Collision-free designs first; among them the finalists, then the
-    // others, each by its real energy.
-    std::vector<Solution> out, others;
+    // others, each part by its real energy.
+    std::vector<std::pair<bool, Solution>> done;  // (not a finalist, the design)
     for (size_t i = 0; i < checked.size(); ++i)
-      if (checked[i]) (i < finalists ? out : others).push_back(std::move(*checked[i]));
-    const auto by_energy = [](const Solution& a, const Solution& b) { return score_of(a.energy) < score_of(b.energy); };
-    std::stable_sort(out.begin(), out.end(), by_energy);
-    std::stable_sort(others.begin(), others.end(), by_energy);
-    out.insert(out.end(), std::make_move_iterator(others.begin()), std::make_move_iterator(others.end()));
-    std::stable_sort(out.begin(), out.end(),
-                     [](const Solution& a, const Solution& b) { return score_of(a.energy).tier < score_of(b.energy).tier; });
-    if (static_cast<int>(out.size()) > options_.alternatives) out.resize(static_cast<size_t>(options_.alternatives));
+      if (checked[i]) done.emplace_back(i >= finalists, std::move(*checked[i]));
+    std::stable_sort(done.begin(), done.end(), [](const auto& a, const auto& b) {
+      const Score sa = score_of(a.second.energy), sb = score_of(b.second.energy);
+      if (sa.tier != sb.tier) return sa.tier < sb.tier;
+      if (a.first != b.first) return b.first;
+      return sa < sb;
+    });
+    std::vector<Solution> out;
+    for (auto& d : done)
+      if (static_cast<int>(out.size()) < options_.alternatives) out.push_back(std::move(d.second));
     return out;
   }
 };
