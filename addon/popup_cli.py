@@ -6,6 +6,7 @@ video and the blueprint out.
         [--no-ground-collision] [--no-refine] [--page-size WxH] [--threads N] [--device auto|cpu|cuda]
         [--time-limit S] [--dpi N] [--paper a4|letter]
         [--frames N] [--resolution WxH] [--engine cycles|eevee] [--samples N] [--thickness MM]
+        [--ranked K]
 
 The solver's and painter's options, their ranges and defaults, come from the
 option table of the native module (the panel and popup-book solve read it
@@ -13,7 +14,9 @@ too), so the same pictures and settings give the same design everywhere.
 
 Writes DIR/popup.blend, DIR/design.json (with its motion and textures),
 DIR/preview.mp4, DIR/blueprint.pdf and DIR/blueprint.svg; exits 1 with a
-message on failure (2 on bad arguments).
+message on failure (2 on bad arguments). It prints the solve's ranked
+designs; --ranked K builds the K-th instead of the best (the same seed and
+settings give the same ranking).
 
 DIR always holds one run's complete set, or the previous one untouched: the
 job works in a staging folder inside DIR and moves the finished set in at the
@@ -127,6 +130,9 @@ def arguments(argv, table):
     parser.add_argument("--engine", choices=sorted(ENGINES), default="cycles")
     parser.add_argument("--samples", type=in_range(int, 1, 4096), default=16)
     parser.add_argument("--thickness", type=in_range(float, 0, 2), default=0.0, help="paper, mm")
+    ranked = table["alternatives"]["default"]  # what the panel's Ranked Designs lists too
+    parser.add_argument("--ranked", type=in_range(int, 1, ranked), default=1,
+                        help="build the solve's ranked design K instead of the best (1..%d; solve prints them)" % ranked)
     return parser.parse_args(argv)
 
 
@@ -329,10 +335,25 @@ def run(args, nat, pipeline, render, scene, solve_arguments, progress, interrupt
     finally:
         interrupts.phase = "work"
     interrupts.check()
+    solved = json.loads(design_text)
+    ranked = pipeline.alternatives_of(solved, nat)
+    for k, entry in enumerate(ranked):
+        iou = (entry.get("fidelity") or {}).get("iou")
+        print("popup: ranked design %d%s: %s%d patches, %s" % (
+            k + 1, " (built)" if k + 1 == args.ranked else "", "IoU %.3f / %.3f, " % tuple(iou) if iou else "",
+            entry["patches"], entry["configuration"]), flush=True)
+    if args.ranked > len(ranked):
+        raise RuntimeError("the search found %d ranked design%s, so there is no ranked design %d: run again with "
+                           "--ranked %d or less, or another --seed" % (len(ranked), "" if len(ranked) == 1 else "s",
+                                                                       args.ranked, len(ranked)))
+    if args.ranked > 1:
+        design_text = json.dumps(pipeline.alternative_design(solved, ranked[args.ranked - 1], nat, ranked))
     print("popup: painting the faces at %d dpi" % args.dpi, flush=True)
     design = pipeline.paint(nat, design_text, stage, args.dpi, args.redundant_paint)
     relative_pictures(os.path.join(stage, "design.json"), out)
     root = pipeline.build(scene, nat, design, stage, args.thickness, name="Pop-up")
+    root.popup.alternatives = json.dumps(ranked)  # the solve's ranking, as the panel's Ranked Designs
+    root.popup.alternative = args.ranked - 1
     energy = design.get("energy", {})
     print("popup: %d patches, energy %.4f, %s" % (len(design["patches"]), energy.get("E", float("nan")),
                                                  "collision-free" if energy.get("collision_free") else "COLLIDES"))

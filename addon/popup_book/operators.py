@@ -284,7 +284,7 @@ class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
             raise ValueError("this pop-up has %d ranked designs; there is no number %d"
                              % (len(alternatives), self.number))
         current = popup_scene.design_of(root)
-        design = pipeline.alternative_design(current, alternatives[self.number - 1], solver.module)
+        design = pipeline.alternative_design(current, alternatives[self.number - 1], solver.module, alternatives)
         folder = pipeline.work_folder(root.name)
         painted = all(os.path.isfile(pipeline.picture_path(current.get("patterns", {}).get(k, {}).get("path", "")))
                       for k in ("source", "target"))

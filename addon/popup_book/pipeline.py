@@ -123,6 +123,8 @@ def alternatives_of(design, native):
     best = {"energy": design.get("energy"), "fidelity": design.get("fidelity"),
             "configuration": design.get("solve", {}).get("configuration", ""),
             "linkage_tree": design["linkage_tree"], "patches": len(design["patches"])}
+    if design.get("outlines") is not None:
+        best["outlines"] = design["outlines"]
     ranked = [best]
     for alternative in design.get("alternatives", []):
         entry = dict(alternative)
@@ -131,15 +133,22 @@ def alternatives_of(design, native):
     return ranked
 
 
-def alternative_design(design, alternative, native):
+def alternative_design(design, alternative, native, ranking=None):
     """The design with another of its solve's linkage trees (and its refined
-    outlines), re-simulated."""
+    outlines), re-simulated; given the solve's ranking (alternatives_of), the
+    rest of it become its alternatives, in their order."""
     chosen = {k: v for k, v in design.items()
               if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy", "fidelity")}
     chosen["linkage_tree"] = alternative["linkage_tree"]
     for key in ("energy", "fidelity", "outlines"):
         if alternative.get(key) is not None:
             chosen[key] = alternative[key]
+    if "solve" in chosen:
+        chosen["solve"] = dict(chosen["solve"], configuration=alternative.get("configuration", ""))
+    if ranking is not None:
+        file_keys = ("energy", "configuration", "linkage_tree", "outlines", "fidelity")
+        chosen["alternatives"] = [{k: other[k] for k in file_keys if other.get(k) is not None} for other in ranking
+                                  if other["linkage_tree"] != alternative["linkage_tree"]]
     return json.loads(native.simulate(json.dumps(chosen)))
 
 

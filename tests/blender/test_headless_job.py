@@ -3,6 +3,7 @@ complete set or the previous one untouched, whatever stops the run (Ctrl-C,
 a kill, a late failure), and a second run into the same --out is refused
 while one runs. Each test runs the job in a Blender of its own."""
 import hashlib
+import json
 import os
 import pathlib
 import signal
@@ -113,3 +114,25 @@ def test_bad_out_folders_are_refused_before_any_work(pictures, tmp_path, out, me
     printed, err = job.communicate(timeout=120)
     assert job.returncode == 1 and message in err, err
     assert "popup: designing" not in printed  # refused before the solve began
+
+
+def test_the_job_prints_the_ranking_and_builds_the_ranked_design_asked_for(finished, pictures, tmp_path):
+    """Same seed, same ranking: --ranked 2 builds the plain run's second
+    design, and its design.json lists the rest of the ranking, the best first."""
+    best = json.loads((finished[0] / "design.json").read_text())
+    job = start(pictures, tmp_path / "second", "--frames", "2", "--ranked", "2")
+    printed, err = job.communicate(timeout=600)
+    assert job.returncode == 0, err
+    second = json.loads((tmp_path / "second" / "design.json").read_text())
+    assert second["linkage_tree"] == best["alternatives"][0]["linkage_tree"]
+    assert second["solve"]["configuration"] == best["alternatives"][0]["configuration"]
+    assert [a["linkage_tree"] for a in second["alternatives"]] == (
+        [best["linkage_tree"]] + [a["linkage_tree"] for a in best["alternatives"][1:]])
+    assert "popup: ranked design 1: " in printed and "popup: ranked design 2 (built): " in printed
+
+
+def test_a_ranked_design_past_the_ranking_is_refused_before_any_work(pictures, tmp_path):
+    job = start(pictures, tmp_path / "out", "--ranked", "4")
+    printed, err = job.communicate(timeout=120)
+    assert job.returncode == 2 and "--ranked" in err and "must lie in 1..3" in err, err
+    assert "popup: designing" not in printed

@@ -162,6 +162,10 @@ def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
     design = json.loads(root.popup.design)
     assert design["linkage_tree"] == alternatives[1]["linkage_tree"]
     assert root.popup.alternative == 1
+    # The rebuilt design names itself and lists the rest of the ranking, the best first, as its alternatives.
+    assert design["solve"]["configuration"] == alternatives[1]["configuration"]
+    assert [a["linkage_tree"] for a in design["alternatives"]] == [
+        a["linkage_tree"] for k, a in enumerate(alternatives) if k != 1]
     assert sorted(patch_objects(root)) == sorted(p["id"] for p in design["patches"])
     assert len([o for o in fresh_scene.objects if o.popup.is_root]) == 1
     assert max_pose_error(root, native, fresh_scene, [(1, 0.0), (24, 1.0)]) < 0.01
