@@ -172,3 +172,19 @@ def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
     # And back to the best.
     assert bpy.ops.popup.pick_alternative(number=1) == {"FINISHED"}
     assert json.loads(bpy.data.objects[name].popup.design)["linkage_tree"] == alternatives[0]["linkage_tree"]
+
+
+def test_going_back_to_the_best_design_keeps_its_refined_outlines(native):
+    """A refined design rebuilt as its second ranked design and back is the
+    design it was: its own cut outlines and the rest of the ranking."""
+    from popup_book import pipeline
+    sample = pathlib.Path(__file__).resolve().parents[2] / "blend_samples" / "disk_to_triangle" / "design.json"
+    design = json.loads(sample.read_text())
+    assert design.get("outlines")
+    ranked = pipeline.alternatives_of(design, native)
+    second = pipeline.alternative_design(design, ranked[1], native, ranked)
+    assert second["outlines"] == design["alternatives"][0]["outlines"]
+    back = pipeline.alternative_design(second, ranked[0], native, ranked)
+    assert back["linkage_tree"] == design["linkage_tree"] and back["outlines"] == design["outlines"]
+    assert back["solve"]["configuration"] == design["solve"]["configuration"]
+    assert [a["linkage_tree"] for a in back["alternatives"]] == [a["linkage_tree"] for a in design["alternatives"]]
