@@ -168,6 +168,28 @@ TEST(Solver, RestartsGrowTreesOfTheirOwnOnBudgetsOfTheirOwn) {
   EXPECT_LE(*std::max_element(fractions.begin(), fractions.end()), 1.0);
 }
 
+// The fast preset's strategy on its own, as solve runs it, so that a test
+// can look at what it puts forward.
+struct FastSearch {
+  SolveOptions options;
+  EnergyModel model;
+  SearchSpace space;
+  explicit FastSearch(const SolveOptions& o)
+      : options(o),
+        model(pictures().disk, pictures().triangle, search_energy_options(o)),
+        space(search_space(pictures().disk, pictures().triangle, o)) {}
+  Evaluator evaluator(const ProgressCallback& progress = {}) const {
+    EvaluatorOptions e;
+    e.build.constraint_samples = options.search_constraint_samples;
+    return Evaluator(model, space, e, progress, std::chrono::steady_clock::now());
+  }
+  void run(Evaluator& evaluator) const {
+    FastGrowth(evaluator, options.fast, options.max_mechanisms, options.max_extended, options.alternatives,
+               options.seed)
+        .run();
+  }
+};
+
 // The alternatives are designs of their own: other growths' trees, not the
 // winning tree with its last node swapped (what the archive's next best are).
 TEST(Solver, TheDesignsReportedAreTheGrowthsTreesBestFirst) {
@@ -176,12 +198,10 @@ TEST(Solver, TheDesignsReportedAreTheGrowthsTreesBestFirst) {
   o.fast.refine_candidates = 3;  // the last growth step leaves close neighbours in the archive
   o.alternatives = 3;
   o.seed = 2;
-  const EnergyModel model(pictures().disk, pictures().triangle, search_energy_options(o));
-  const SearchSpace space = search_space(pictures().disk, pictures().triangle, o);
-  EvaluatorOptions e;
-  e.build.constraint_samples = o.search_constraint_samples;
-  Evaluator evaluator(model, space, e, {}, std::chrono::steady_clock::now());
-  FastGrowth(evaluator, o.fast, o.max_mechanisms, o.max_extended, o.alternatives, o.seed).run();
+  const FastSearch search(o);
+  Evaluator evaluator = search.evaluator();
+  search.run(evaluator);
+  const SearchSpace& space = search.space;
   const std::vector<Candidate>& grown = evaluator.finalists();
   ASSERT_EQ(grown.size(), 4u);
   for (size_t i = 1; i < grown.size(); ++i) EXPECT_FALSE(grown[i].score < grown[i - 1].score);
@@ -208,18 +228,15 @@ TEST(Solver, TheDesignsReportedAreTheGrowthsTreesBestFirst) {
 TEST(Solver, AStoppedGrowthPutsForwardTheBestDesignMet) {
   SolveOptions o = quick();
   o.fast.restarts = 3;
-  const EnergyModel model(pictures().disk, pictures().triangle, search_energy_options(o));
-  const SearchSpace space = search_space(pictures().disk, pictures().triangle, o);
-  EvaluatorOptions e;
-  e.build.constraint_samples = o.search_constraint_samples;
+  const FastSearch search(o);
   int reports = 0;
-  Evaluator whole(model, space, e, [&](const Progress&) { return ++reports > 0; }, std::chrono::steady_clock::now());
-  FastGrowth(whole, o.fast, o.max_mechanisms, o.max_extended, o.alternatives, o.seed).run();
+  Evaluator whole = search.evaluator([&](const Progress&) { return ++reports > 0; });
+  search.run(whole);
   // Stops in the last growth, which here meets a better design than the first two.
   for (const int stop_at : {reports * 3 / 4, reports * 4 / 5, reports * 5 / 6}) {
     int calls = 0;
-    Evaluator cut(model, space, e, [&](const Progress&) { return ++calls < stop_at; }, std::chrono::steady_clock::now());
-    EXPECT_THROW(FastGrowth(cut, o.fast, o.max_mechanisms, o.max_extended, o.alternatives, o.seed).run(), SearchStopped);
+    Evaluator cut = search.evaluator([&](const Progress&) { return ++calls < stop_at; });
+    EXPECT_THROW(search.run(cut), SearchStopped);
     ASSERT_FALSE(cut.finalists().empty()) << stop_at;
     EXPECT_EQ(cut.finalists().front().genes, cut.best().genes) << stop_at;
   }
