@@ -386,6 +386,9 @@ int solve_command(int argc, char** argv) {
               design.solve->timed_out ? " (time limit reached)" : "");
   if (design.refinement) {
     const popup::RefinementReport& r = *design.refinement;
+    if (!r.grown_patches.empty())
+      std::printf("grew %zu patches by %.0f mm^2 of paper that lies inside both pictures\n", r.grown_patches.size(),
+                  r.added_mm2);
     std::printf("refined %zu patches: %.0f mm^2 of paper cut; redundant %.0f + %.0f mm^2 -> %.0f + %.0f mm^2\n",
                 r.cropped_patches.size(), r.removed_mm2, r.before.redundant[0], r.before.redundant[1],
                 r.after.redundant[0], r.after.redundant[1]);

@@ -100,7 +100,7 @@ TEST(Refinement, CutsThePaperOutsideBothPicturesTheGroundIncluded) {
     EXPECT_LE(report.after.unrepresented[s], report.before.unrepresented[s] + 1e-6) << "state " << s;
   }
   EXPECT_GT(report.removed_mm2, 2000.0);
-  EXPECT_NEAR(report.before.paper - report.after.paper, report.removed_mm2, 1e-6);
+  EXPECT_NEAR(report.before.paper + report.added_mm2 - report.after.paper, report.removed_mm2, 1e-6);
 }
 
 TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
@@ -137,17 +137,30 @@ TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
   EXPECT_EQ(back.refinement->cropped_patches.size(), 4u);
 }
 
-TEST(Refinement, HiddenPaperIsCutAndWhatIsSeenStays) {
-  // Pictures covering the whole pop-up: nothing is redundant, but the paper
-  // lying under other paper in both flat states is seen by no one.
+TEST(Refinement, PaperInsideBothPicturesStaysEvenHiddenAndPatchesGrowIntoIt) {
+  // Pictures 120 mm wide in both states, the pop-up 100 mm: no paper is
+  // redundant, so none is cut, not even the paper lying under other paper
+  // (it is what shows a picture wherever paper above it is cut), and the
+  // patches grow sideways into the pictures, where nothing folds through
+  // them.
   Narrow n(60.0);
-  auto everywhere = [](int, double x, double y) { return std::abs(x) <= 60 && std::abs(y) <= 100; };
-  const SeenCells before = seen_cells(n.design.mechanism, everywhere);
+  auto pictures = [&](int s, double x, double y) {
+    return std::abs(x) <= 60 && (s == 0 ? y >= -40 && y <= 40 : y >= -70 && y <= 10);
+  };
+  const SeenCells before = seen_cells(n.design.mechanism, pictures);
   const RefinementReport report = refine(n.design, n.source, n.target);
-  EXPECT_FALSE(report.cropped_patches.empty());
-  EXPECT_GT(report.removed_mm2, 100.0);
-  const SeenCells after = seen_cells(n.design.mechanism, everywhere);
-  for (int s = 0; s < 2; ++s) EXPECT_EQ(after.paper[s], before.paper[s]) << "state " << s;
+  EXPECT_LT(report.removed_mm2, 1.0);
+  EXPECT_FALSE(report.grown_patches.empty());
+  EXPECT_GT(report.added_mm2, 500.0);
+  EXPECT_TRUE(check_design(n.design).ok());
+  const SeenCells after = seen_cells(n.design.mechanism, pictures);
+  for (int s = 0; s < 2; ++s) {
+    // What grew is seen inside the pictures, and nothing seen was lost.
+    EXPECT_GT(after.in_picture[s], before.in_picture[s] + 1000) << "state " << s;
+    EXPECT_EQ(after.paper[s] - before.paper[s], after.in_picture[s] - before.in_picture[s]) << "state " << s;
+    for (size_t k = 0; k < before.seen_in_picture[s].size(); ++k)
+      if (before.seen_in_picture[s][k]) ASSERT_TRUE(after.seen_in_picture[s][k]) << "state " << s << " cell " << k;
+  }
 }
 
 // Cells seen inside the picture before and not after, that lie in a part of

@@ -49,7 +49,8 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
     refinement = design["refinement"]
     assert "refined" in solved[1].stdout
     cropped = refinement["cropped_patches"]
-    assert cropped and sorted(o["patch"] for o in design["outlines"]) == cropped
+    # A patch's outline changes where it was cut or grew (into paper inside both pictures).
+    assert cropped and sorted(o["patch"] for o in design["outlines"]) == sorted(set(cropped) | set(refinement["grown_patches"]))
     roles = {p["id"]: p["role"] for p in design["patches"]}
     # The ground is cut too (it is printed); the pull-tab and slides never.
     assert all(roles[i] not in ("tab", "slide") for i in cropped)

@@ -134,6 +134,11 @@ struct RefinementReport {
   std::vector<int> cropped_patches;
   std::vector<KeptWhole> kept_whole;  // cuts undone, each for its patch alone
   double removed_mm2 = 0.0;
+  // Patches first grown into paper inside both pictures, and the paper
+  // added; designs refined before patches grew lack both.
+  bool grown_recorded = true;
+  std::vector<int> grown_patches;
+  double added_mm2 = 0.0;
   // The refined patches' own energy ("energy"), where refinement cut any;
   // the design's stays the search's (design_from_pictures.h says why).
   std::optional<EnergyTerms> energy;

@@ -1,13 +1,27 @@
-// Patch refinement (paper section 4.3, with a stricter rule): cut away the
-// paper no reader needs. A point of a patch is needed when, in some flat
-// state, it is seen from above and lies inside that state's picture; all
-// other paper is cut, whether it shows outside a picture (redundant paper the
+// Patch refinement (paper section 4.3, with a stricter rule, and growth):
+// first each patch grows into the paper next to it that would lie inside
+// both pictures (the source where it lies in the first state, the target
+// where it lands in the second), then the paper no reader needs is cut.
+//
+// Growth: such paper is never redundant, and where it lies under paper
+// that shows one picture only it lets that paper go. A patch grows only
+// into paper no other piece of its body holds, never across one of its
+// hinges, and not at all when it has a slit; a growth that breaks a rule
+// over the motion (a collision, most often) is tried again within the
+// lines of the patch's hinges, then undone for that patch alone.
+//
+// The cut: a point of a patch is needed when it lies inside both pictures,
+// or when, in some flat state, it is seen from above inside that state's
+// picture and no paper inside both pictures lies under it (paper that shows
+// one picture only is seen outside the other picture in the other state:
+// where it can, the paper under it shows the picture instead). All other
+// paper is cut, whether it shows outside a picture (redundant paper the
 // reader sees) or lies hidden under other paper. Visibility is exact: each
 // patch's height just inside the motion is an affine function over the page
 // (flat_state.h), so where another patch lies above it is a half-plane, and
 // V-folds that change the order across an overlap are followed point by
-// point. Since the top paper at every picture point is kept, the picture
-// each state shows never loses paper.
+// point. Since the top paper at every picture point, or paper inside both
+// pictures under it, is kept, the picture each state shows never loses paper.
 //
 // Some paper is kept whatever the pictures, only as far as the mechanism
 // needs it:
@@ -22,9 +36,8 @@
 // The ground is cropped too: it is printed and glued onto the page.
 //
 // What is left must be paper a person can cut: strips narrower than
-// `min_strip_mm` are dropped, but a sliver a reader sees inside a picture is
-// first widened into paper of its patch that lies inside both pictures
-// (never redundant, whether seen or not) so that it can be cut out;
+// `min_strip_mm` are dropped (a sliver a reader sees inside a picture
+// seldom is: the paper of its patch inside both pictures stays around it);
 // notches narrower than `min_notch_mm` are filled, holes are filled, and a
 // patch stays one piece (when the kept paper falls apart, each part is
 // joined to the largest by the shortest strip a knife can cut). Booleans are CGAL's, exact; the

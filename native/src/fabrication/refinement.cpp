@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iterator>
 #include <list>
+#include <set>
 
 #include "model/exact_polygons.h"
 #include "popup/design_check.h"
@@ -77,6 +78,7 @@ struct FlatMap {
   Vec2 offset;
   explicit FlatMap(const Pose& pose) : linear(pose.linear().topLeftCorner<2, 2>()), offset(pose.translation().head<2>()) {}
   Vec2 to_frame(const Vec2& page) const { return linear.transpose() * (page - offset); }
+  Vec2 to_page(const Vec2& frame) const { return linear * frame + offset; }
 };
 
 // The half of `box` where a + b x + c y > 0.
@@ -396,6 +398,156 @@ Region kept_anyway(const Mechanism& m, const Patch& patch, const CraftLimits& cr
 
 bool croppable(const Patch& patch) { return patch.role != PatchRole::Tab && patch.role != PatchRole::Slide; }
 
+// Per patch, the points of its flat frame inside both pictures: the source
+// where the patch lies in the first state, the target where it lands in the
+// second. Paper there is never redundant.
+std::vector<Region> inside_both(const Mechanism& m, const Pattern* const patterns[2]) {
+  std::vector<Region> in_both(m.patches.size());
+  for (int state = 0; state < 2; ++state) {
+    const std::vector<Pose> poses = patch_poses(m, static_cast<double>(state));
+    const Region picture = exact::picture_region(*patterns[state]);
+    for (size_t p = 0; p < m.patches.size(); ++p) {
+      if (!croppable(m.patches[p])) continue;
+      const FlatMap map(poses[p]);
+      Region inside = mapped(picture, [&](const Vec2& v) { return map.to_frame(v); });
+      if (state == 0)
+        in_both[p] = std::move(inside);
+      else
+        in_both[p].intersection(inside);
+    }
+  }
+  return in_both;
+}
+
+// The patch grown into `room` (paper inside both pictures that no other
+// piece of its body holds): the parts of it that overlap the patch, on the
+// patch's side of each hinge along its edge (paper past a hinge would fold
+// through its neighbour), as far as a knife can cut it. Nothing when it
+// would not gain `min_gain_mm2`. A slitted patch is left as it is: the
+// checks let a slide pass through its patch's paper near the slit.
+std::optional<Polygon2> grown_outline(const Mechanism& m, const Patch& patch, Region room, bool within_hinges,
+                                      const RefineOptions& options) {
+  if (std::any_of(m.slits.begin(), m.slits.end(), [&](const Slit& s) { return s.patch == patch.id; })) return std::nullopt;
+  const std::optional<exact::Polygon> own = exact::from(patch.polygon);
+  if (!own) return std::nullopt;
+  Vec2 centre = Vec2::Zero();
+  for (const Vec2& v : patch.polygon) centre += v;
+  centre /= static_cast<double>(patch.polygon.size());
+  const Eigen::Vector4d everywhere(-1e4, -1e4, 1e4, 1e4);
+  for (const Hinge& h : m.hinges) {
+    if (h.patches[0] != patch.id && h.patches[1] != patch.id) continue;
+    if (distance_to_boundary(patch.polygon, 0.5 * (h.line[0] + h.line[1])) > 1e-3) continue;  // across it: stays inside
+    const Vec2 a = h.line[0], d = h.line[1] - h.line[0];
+    double b = -d.y(), c = d.x(), k = -(b * a.x() + c * a.y());  // k + b x + c y > 0 on the patch's side
+    if (k + b * centre.x() + c * centre.y() < 0) b = -b, c = -c, k = -k;
+    if (within_hinges) {
+      if (const std::optional<exact::Polygon> side = exact::from(half_plane(everywhere, k, b, c))) room.intersection(*side);
+    } else {
+      // The hinge stays on the edge: nothing grows across the hinge itself.
+      const Vec2 out = -Vec2(b, c).normalized() * (2.0 * options.craft.min_strip_mm);
+      const Vec2 along = d.normalized() * options.craft.min_strip_mm;
+      const Polygon2 beyond = {a - along, h.line[1] + along, h.line[1] + along + out, a - along + out};
+      if (const std::optional<exact::Polygon> across = exact::from(beyond)) room.difference(*across);
+    }
+  }
+  // The parts of the room that touch the patch, grown into it by a hair so
+  // that those meeting it along an edge count.
+  const std::vector<Polygon2> touching = to_polygons(to_region(offset(to_paths({patch.polygon}), 0.05)));
+  Region near;
+  for (const Polygon2& p : touching) join(near, p);
+  Region grown;
+  grown.insert(*own);
+  std::list<exact::PolygonWithHoles> parts;
+  room.polygons_with_holes(std::back_inserter(parts));
+  for (const exact::PolygonWithHoles& part : parts) {
+    Region meet = near;
+    meet.intersection(part);
+    if (!meet.is_empty()) grown.join(part);
+  }
+  std::list<exact::PolygonWithHoles> whole;
+  grown.polygons_with_holes(std::back_inserter(whole));
+  if (whole.size() != 1) return std::nullopt;
+  const Polygon2 outer = exact::to_doubles(whole.front().outer_boundary());
+  Region own_paper;
+  own_paper.insert(*own);
+  std::vector<Polygon2> pieces = cuttable(grown, own_paper, outer, options.craft);
+  if (pieces.empty()) return std::nullopt;
+  const auto largest = std::max_element(pieces.begin(), pieces.end(), [](const Polygon2& a, const Polygon2& b) {
+    return std::abs(signed_area(a)) < std::abs(signed_area(b));
+  });
+  if (std::abs(signed_area(*largest)) - std::abs(signed_area(patch.polygon)) < options.min_gain_mm2) return std::nullopt;
+  return on_the_patch(*largest, patch.polygon);
+}
+
+// Grows the design's patches into the paper that lies inside both
+// pictures, which shows each picture where it lands and lets the crop cut
+// paper that shows one picture only (refine, below). Every growth is
+// checked as a cut is: alone, then all together over the motion, and the
+// patches a failure names stay as they were. Returns the grown patches.
+std::vector<int> grow(Design& design, const Pattern* const patterns[2], const RefineOptions& options) {
+  const Mechanism before = design.mechanism;
+  const Outlines outlines = design.outlines;
+  const std::vector<Region> in_both = inside_both(before, patterns);
+  // First as far as the paper inside both pictures reaches; a patch whose
+  // growth fails the checks tries again within its hinges' lines, then
+  // stays as it was.
+  std::map<int, Polygon2> growths;
+  std::set<int> within_hinges, given_up;
+  for (;;) {
+    std::map<int, Region> body_paper;
+    for (const Patch& p : before.patches) join(body_paper[p.body], p.polygon);
+    for (const auto& [id, polygon] : growths) join(body_paper[before.patches[static_cast<size_t>(id)].body], polygon);
+    for (const Patch& patch : before.patches) {
+      if (!croppable(patch) || growths.count(patch.id) || given_up.count(patch.id)) continue;
+      Region room = in_both[static_cast<size_t>(patch.id)];
+      room.difference(body_paper[patch.body]);
+      std::optional<Polygon2> outline = grown_outline(before, patch, room, within_hinges.count(patch.id) > 0, options);
+      if (!outline) {
+        given_up.insert(patch.id);
+        continue;
+      }
+      try {
+        Mechanism trial = before;
+        apply_outlines(trial, {{patch.id, *outline}});
+      } catch (const Error&) {
+        given_up.insert(patch.id);
+        continue;
+      }
+      join(body_paper[patch.body], *outline);
+      growths[patch.id] = std::move(*outline);
+    }
+    if (growths.empty()) break;
+    Outlines trial = outlines;
+    for (const auto& [id, polygon] : growths) trial[id] = polygon;
+    FailedCheck failed;
+    design.mechanism = before;
+    try {
+      apply_outlines(design.mechanism, trial);
+      design.outlines = trial;
+      failed = failed_check(design);
+    } catch (const Error& e) {
+      failed.why = e.what();
+    }
+    if (failed.why.empty()) break;
+    std::vector<int> at_fault;
+    for (int id : failed.patches)
+      if (growths.count(id)) at_fault.push_back(id);
+    if (at_fault.empty())
+      for (const auto& growth : growths) at_fault.push_back(growth.first);
+    for (int id : at_fault) {
+      growths.erase(id);
+      if (!within_hinges.insert(id).second) given_up.insert(id);
+    }
+  }
+  if (growths.empty()) {
+    design.mechanism = before;
+    design.outlines = outlines;
+  }
+  std::vector<int> grown;
+  for (const auto& growth : growths) grown.push_back(growth.first);
+  return grown;
+}
+
 }  // namespace
 
 RefinementReport refine(Design& design, const Pattern& source, const Pattern& target, const RefineOptions& options) {
@@ -403,45 +555,62 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   const Mechanism& m = design.mechanism;
   report.before = coverage_areas(m, source, target);
   const Pattern* patterns[2] = {&source, &target};
+  const Mechanism original = m;
+  report.grown_patches = grow(design, patterns, options);
+  for (int id : report.grown_patches)
+    report.added_mm2 += std::abs(signed_area(m.patches[static_cast<size_t>(id)].polygon)) -
+                        std::abs(signed_area(original.patches[static_cast<size_t>(id)].polygon));
   const size_t n = m.patches.size();
 
-  // The paper a reader sees inside a picture, per patch, in its flat frame.
+  // The paper each patch needs, in its flat frame: all of its paper inside
+  // both pictures (never redundant), and what it shows from above inside a
+  // picture, unless that paper shows that picture only (in the other state
+  // it lies outside the other picture) and paper inside both pictures lies
+  // under it: cut, it leaves that paper to show the picture there.
   // must_keep: the hinge strips and slit surrounds, kept exactly; all else
   // a piece wants (what is seen, its glue) is cut to what a knife can
   // follow, so a sliver of seen paper or glue that cannot be widened is
-  // dropped, not printed. in_both: the patch's paper inside both pictures.
-  std::vector<Region> needed(n), wanted(n), must_keep(n), glue_of(n), in_both(n);
+  // dropped, not printed.
+  std::vector<Region> needed = inside_both(m, patterns), wanted(n), must_keep(n), glue_of(n);
+  for (size_t p = 0; p < n; ++p) {
+    Region paper;
+    join(paper, m.patches[p].polygon);
+    needed[p].intersection(paper);
+  }
+  const std::vector<Region> in_both = needed;
   for (int state = 0; state < 2; ++state) {
     const FlatLayout layout = flat_layout(m, state == 0 ? FlatState::Untransformed : FlatState::Transformed);
     const std::vector<Pose> poses = patch_poses(m, static_cast<double>(state));
     const Region picture = exact::picture_region(*patterns[state]);
     std::vector<Region> visible = visible_regions(m, layout);
+    Region both_anywhere, one_picture_seen;
+    for (size_t p = 0; p < n; ++p) {
+      const FlatMap map(poses[p]);
+      const Region both = mapped(in_both[p], [&](const Vec2& v) { return map.to_page(v); });
+      both_anywhere.join(both);
+      visible[p].intersection(picture);
+      Region one_picture = visible[p];
+      one_picture.difference(both);
+      one_picture_seen.join(one_picture);
+    }
+    Region shown_instead = one_picture_seen;
+    shown_instead.intersection(both_anywhere);
     for (size_t p = 0; p < n; ++p) {
       if (!croppable(m.patches[p])) continue;
       const FlatMap map(poses[p]);
       const auto to_frame = [&](const Vec2& v) { return map.to_frame(v); };
-      Region inside = mapped(picture, to_frame);
-      if (state == 0) {
-        in_both[p] = inside;
-      } else {
-        in_both[p].intersection(inside);
-      }
-      visible[p].intersection(picture);
-      needed[p].join(mapped(visible[p], to_frame));
+      // Taken apart in the frame: mapped() drops a part of a region that
+      // touches itself at a vertex, and there it drops it from both.
+      Region seen = mapped(visible[p], to_frame);
+      seen.difference(mapped(shown_instead, to_frame));
+      needed[p].join(seen);
     }
   }
-  const double knife = knife_radius(options.craft.min_strip_mm);
   for (size_t p = 0; p < n; ++p) {
     if (!croppable(m.patches[p])) continue;
     must_keep[p] = kept_anyway(m, m.patches[p], options.craft);
     wanted[p] = must_keep[p];
     wanted[p].join(needed[p]);
-    // A sliver of seen paper, too narrow for a knife, widened into paper
-    // that lies inside both pictures (whether seen or not, it is never
-    // redundant), so that it is cut out and not dropped.
-    Region widened = to_region(offset(to_paths(to_polygons(needed[p])), 2.0 * knife));
-    widened.intersection(in_both[p]);
-    wanted[p].join(widened);
   }
   // Glue: a piece and its host need enough of their overlap to hold. Where
   // both keep paper anyway is the first choice: it adds nothing either

@@ -504,6 +504,10 @@ json refinement_to_json(const RefinementReport& report) {
             {"after", areas_to_json(report.after, report.seen_recorded)},
             {"cropped_patches", report.cropped_patches},
             {"removed_mm2", report.removed_mm2}};
+  if (report.grown_recorded) {
+    j["grown_patches"] = report.grown_patches;
+    j["added_mm2"] = report.added_mm2;
+  }
   if (report.kept_whole_recorded) j["kept_whole"] = kept;
   if (report.energy) j["energy"] = energy_to_json(*report.energy);
   return j;
@@ -529,6 +533,14 @@ RefinementReport read_refinement(const Reader& r, const json& j, size_t patches)
     }
   }
   report.removed_mm2 = r.number(r.member(j, "refinement", "removed_mm2"), "refinement.removed_mm2");
+  report.grown_recorded = j.contains("grown_patches");
+  if (report.grown_recorded) {
+    const json& grown = r.array(j["grown_patches"], "refinement.grown_patches");
+    for (size_t i = 0; i < grown.size(); ++i)
+      report.grown_patches.push_back(
+          r.integer(grown[i], at("refinement.grown_patches", i), 0, static_cast<long long>(patches) - 1));
+    report.added_mm2 = r.number(r.member(j, "refinement", "added_mm2"), "refinement.added_mm2");
+  }
   if (j.contains("energy")) report.energy = read_energy(r, j["energy"], "refinement.energy");
   return report;
 }
