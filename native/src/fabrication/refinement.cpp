@@ -420,9 +420,10 @@ std::vector<Region> inside_both(const Mechanism& m, const Pattern* const pattern
 }
 
 // The patch grown into `room` (paper inside both pictures that no other
-// piece of its body holds): the parts of it that overlap the patch, on the
-// patch's side of each hinge along its edge (paper past a hinge would fold
-// through its neighbour), as far as a knife can cut it. Nothing when it
+// piece of its body holds): the parts of it that touch the patch, never
+// across one of the hinges along its edge, or, `within_hinges`, only on
+// the patch's side of those hinges' lines (paper past a hinge's line turns
+// the other way about it), as far as a knife can cut it. Nothing when it
 // would not gain `min_gain_mm2`. A slitted patch is left as it is: the
 // checks let a slide pass through its patch's paper near the slit.
 std::optional<Polygon2> grown_outline(const Mechanism& m, const Patch& patch, Region room, bool within_hinges,
@@ -481,16 +482,14 @@ std::optional<Polygon2> grown_outline(const Mechanism& m, const Patch& patch, Re
 
 // Grows the design's patches into the paper that lies inside both
 // pictures, which shows each picture where it lands and lets the crop cut
-// paper that shows one picture only (refine, below). Every growth is
-// checked as a cut is: alone, then all together over the motion, and the
-// patches a failure names stay as they were. Returns the grown patches.
+// paper that shows one picture only (refine, below). Every growth must
+// keep its patch's hinges (apply_outlines), then all together are checked
+// over the motion, and the patches a failure names try again within their
+// hinges' lines, then stay as they were. Returns the grown patches.
 std::vector<int> grow(Design& design, const Pattern* const patterns[2], const RefineOptions& options) {
   const Mechanism before = design.mechanism;
   const Outlines outlines = design.outlines;
   const std::vector<Region> in_both = inside_both(before, patterns);
-  // First as far as the paper inside both pictures reaches; a patch whose
-  // growth fails the checks tries again within its hinges' lines, then
-  // stays as it was.
   std::map<int, Polygon2> growths;
   std::set<int> within_hinges, given_up;
   for (;;) {
