@@ -17,7 +17,7 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "tests" / "fixtures" / "designs"
 PAIRS = ["car:robot", "balloon:rocket", "egg:chick", "caterpillar:butterfly", "disk:triangle", "square:disk",
-         "square:triangle"]
+         "square:triangle", "heart:rose"]
 # What the design's reader needs; the rest it derives from these.
 KEPT = ["format", "version", "units", "page", "patterns", "linkage_tree", "options", "outlines", "refinement"]
 

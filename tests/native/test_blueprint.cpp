@@ -31,7 +31,7 @@ struct Case {
 // scripts/solve_fixtures.py).
 constexpr const char* kSolved[] = {"solved_car_robot",      "solved_balloon_rocket", "solved_egg_chick",
                                    "solved_caterpillar_butterfly", "solved_disk_triangle", "solved_square_disk",
-                                   "solved_square_triangle"};
+                                   "solved_square_triangle", "solved_heart_rose"};
 
 bool solved(const std::string& name) { return name.rfind("solved_", 0) == 0; }
 

@@ -59,11 +59,11 @@ int side_of(const Polygon2& polygon, const Vec2& a, const Vec2& b) {
   return left && right ? 0 : left ? 1 : -1;
 }
 
-bool collinear_overlap(const Segment& s, const Vec2& a, const Vec2& b, double& t0, double& t1) {
+bool collinear_overlap(const Segment& s, const Vec2& a, const Vec2& b, double& t0, double& t1, double tolerance) {
   const double len = s.length();
   if (len < kTolerance) return false;
   const Line2 line{s.a, (s.b - s.a) / len};
-  if (std::abs(line.signed_distance(a)) > kTolerance || std::abs(line.signed_distance(b)) > kTolerance) return false;
+  if (std::abs(line.signed_distance(a)) > tolerance || std::abs(line.signed_distance(b)) > tolerance) return false;
   const double pa = line.position(a), pb = line.position(b);
   t0 = std::max(0.0, std::min(pa, pb));
   t1 = std::min(len, std::max(pa, pb));

@@ -30,7 +30,8 @@ Affine2 flat_to_sheet();
 int side_of(const Polygon2& polygon, const Vec2& a, const Vec2& b);
 // The part of segment s that lies along edge a-b (collinear), as positions
 // t0 < t1 on s; false when none.
-bool collinear_overlap(const Segment& s, const Vec2& a, const Vec2& b, double& t0, double& t1);
+bool collinear_overlap(const Segment& s, const Vec2& a, const Vec2& b, double& t0, double& t1,
+                       double tolerance = kTolerance);
 // Which polygon edge contains the segment, or -1.
 int edge_holding(const Polygon2& polygon, const Segment& s);
 

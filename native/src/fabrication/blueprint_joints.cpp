@@ -82,12 +82,15 @@ int opening_side(const std::vector<std::vector<Pose>>& poses, const Mechanism& m
 
 // The longest stretch of an edge of p along an edge of q (more than 0.5 mm).
 bool shared_edge(const Polygon2& p, const Polygon2& q, Segment& shared) {
+  // Refinement rounds a cut outline's vertices to a micrometre, so an edge
+  // cut along the other piece may end that far off its line.
+  constexpr double kMeetMm = 0.01;
   double longest = 0.5;
   for (size_t i = 0; i < p.size(); ++i) {
     const Segment e{p[i], p[(i + 1) % p.size()]};
     for (size_t k = 0; k < q.size(); ++k) {
       double t0 = 0, t1 = 0;
-      if (!collinear_overlap(e, q[k], q[(k + 1) % q.size()], t0, t1) || t1 - t0 <= longest) continue;
+      if (!collinear_overlap(e, q[k], q[(k + 1) % q.size()], t0, t1, kMeetMm) || t1 - t0 <= longest) continue;
       const Vec2 u = (e.b - e.a).normalized();
       shared = {e.a + t0 * u, e.a + t1 * u};
       longest = t1 - t0;
