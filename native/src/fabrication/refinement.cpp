@@ -382,6 +382,32 @@ FailedCheck failed_check(const Design& design) {
   return failed;
 }
 
+// The design with `changed` outlines over `base` and `outlines`, checked
+// as failed_check does. Empty when it holds; otherwise why, and the changed
+// patches to blame (all of them when the failure names none).
+FailedCheck check_changed(Design& design, const Mechanism& base, const Outlines& outlines,
+                          const std::map<int, Polygon2>& changed) {
+  Outlines trial = outlines;
+  for (const auto& [id, polygon] : changed) trial[id] = polygon;
+  FailedCheck failed;
+  design.mechanism = base;
+  try {
+    apply_outlines(design.mechanism, trial);
+    design.outlines = trial;
+    failed = failed_check(design);
+  } catch (const Error& e) {
+    failed.why = e.what();
+  }
+  if (failed.why.empty()) return failed;
+  std::vector<int> at_fault;
+  for (int id : failed.patches)
+    if (changed.count(id)) at_fault.push_back(id);
+  if (at_fault.empty())
+    for (const auto& change : changed) at_fault.push_back(change.first);
+  failed.patches = std::move(at_fault);
+  return failed;
+}
+
 // The paper each patch must keep whatever the pictures: hinge strips and
 // slit surrounds (in its flat frame).
 Region kept_anyway(const Mechanism& m, const Patch& patch, const CraftLimits& craft) {
@@ -516,24 +542,9 @@ std::vector<int> grow(Design& design, const Pattern* const patterns[2], const Re
       growths[patch.id] = std::move(*outline);
     }
     if (growths.empty()) break;
-    Outlines trial = outlines;
-    for (const auto& [id, polygon] : growths) trial[id] = polygon;
-    FailedCheck failed;
-    design.mechanism = before;
-    try {
-      apply_outlines(design.mechanism, trial);
-      design.outlines = trial;
-      failed = failed_check(design);
-    } catch (const Error& e) {
-      failed.why = e.what();
-    }
+    const FailedCheck failed = check_changed(design, before, outlines, growths);
     if (failed.why.empty()) break;
-    std::vector<int> at_fault;
-    for (int id : failed.patches)
-      if (growths.count(id)) at_fault.push_back(id);
-    if (at_fault.empty())
-      for (const auto& growth : growths) at_fault.push_back(growth.first);
-    for (int id : at_fault) {
+    for (int id : failed.patches) {
       growths.erase(id);
       if (!within_hinges.insert(id).second) given_up.insert(id);
     }
@@ -721,26 +732,10 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // keep their whole paper, and the rest is checked again.
   const Mechanism unrefined = design.mechanism;
   for (;;) {
-    Outlines trial = outlines;
-    for (const auto& [id, polygon] : cuts) trial[id] = polygon;
-    FailedCheck failed;
-    design.mechanism = unrefined;
-    try {
-      apply_outlines(design.mechanism, trial);
-      design.outlines = trial;
-      failed = failed_check(design);
-    } catch (const Error& e) {
-      failed.why = e.what();
-    }
+    // Where nothing is to blame on one cut, every patch keeps its paper.
+    const FailedCheck failed = check_changed(design, unrefined, outlines, cuts);
     if (failed.why.empty()) break;
-    std::vector<int> at_fault;
-    for (int id : failed.patches)
-      if (cuts.count(id)) at_fault.push_back(id);
-    if (at_fault.empty()) {
-      // Nothing to blame on one cut: keep every patch whole.
-      for (const auto& cut : cuts) at_fault.push_back(cut.first);
-    }
-    for (int id : at_fault) {
+    for (int id : failed.patches) {
       report.kept_whole.push_back({id, failed.why});
       cuts.erase(id);
     }
