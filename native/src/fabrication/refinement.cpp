@@ -518,7 +518,14 @@ std::vector<int> grow(Design& design, const Pattern* const patterns[2], const Re
   const std::vector<Region> in_both = inside_both(before, patterns);
   std::map<int, Polygon2> growths;
   std::set<int> within_hinges, given_up;
-  for (;;) {
+  // A patch whose growth breaks a rule tries again within its hinges' lines
+  // (the next round), then stays as it was.
+  const auto try_again = [&](int id) {
+    if (!within_hinges.insert(id).second) given_up.insert(id);
+    return !given_up.count(id);
+  };
+  for (bool again = true; again;) {
+    again = false;
     std::map<int, Region> body_paper;
     for (const Patch& p : before.patches) join(body_paper[p.body], p.polygon);
     for (const auto& [id, polygon] : growths) join(body_paper[before.patches[static_cast<size_t>(id)].body], polygon);
@@ -535,19 +542,19 @@ std::vector<int> grow(Design& design, const Pattern* const patterns[2], const Re
         Mechanism trial = before;
         apply_outlines(trial, {{patch.id, *outline}});
       } catch (const Error&) {
-        given_up.insert(patch.id);
+        again = try_again(patch.id) || again;
         continue;
       }
       join(body_paper[patch.body], *outline);
       growths[patch.id] = std::move(*outline);
     }
-    if (growths.empty()) break;
+    if (growths.empty()) continue;
     const FailedCheck failed = check_changed(design, before, outlines, growths);
-    if (failed.why.empty()) break;
     for (int id : failed.patches) {
       growths.erase(id);
-      if (!within_hinges.insert(id).second) given_up.insert(id);
+      again = try_again(id) || again;
     }
+    again = again || !failed.why.empty();
   }
   if (growths.empty()) {
     design.mechanism = before;
