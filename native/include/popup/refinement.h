@@ -7,8 +7,8 @@
 // that shows one picture only it lets that paper go. A patch grows only
 // into paper no other piece of its body holds, never across one of its
 // hinges, and not at all when it has a slit; a growth that breaks a rule
-// over the motion (a collision, most often) is tried again within the
-// lines of the patch's hinges, then undone for that patch alone.
+// (one of its hinges, or a collision over the motion) is tried again within
+// the lines of the patch's hinges, then undone for that patch alone.
 //
 // The cut: a point of a patch is needed when it lies inside both pictures,
 // or when, in some flat state, it is seen from above inside that state's
