@@ -158,8 +158,11 @@ TEST(Refinement, PaperInsideBothPicturesStaysEvenHiddenAndPatchesGrowIntoIt) {
     // What grew is seen inside the pictures, and nothing seen was lost.
     EXPECT_GT(after.in_picture[s], before.in_picture[s] + 1000) << "state " << s;
     EXPECT_EQ(after.paper[s] - before.paper[s], after.in_picture[s] - before.in_picture[s]) << "state " << s;
-    for (size_t k = 0; k < before.seen_in_picture[s].size(); ++k)
-      if (before.seen_in_picture[s][k]) ASSERT_TRUE(after.seen_in_picture[s][k]) << "state " << s << " cell " << k;
+    for (size_t k = 0; k < before.seen_in_picture[s].size(); ++k) {
+      if (before.seen_in_picture[s][k]) {
+        ASSERT_TRUE(after.seen_in_picture[s][k]) << "state " << s << " cell " << k;
+      }
+    }
   }
 }
 

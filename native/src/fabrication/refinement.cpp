@@ -511,11 +511,11 @@ std::optional<Polygon2> grown_outline(const Mechanism& m, const Patch& patch, Re
 // paper that shows one picture only (refine, below). Every growth must
 // keep its patch's hinges (apply_outlines), then all together are checked
 // over the motion, and the patches a failure names try again within their
-// hinges' lines, then stay as they were. Returns the grown patches.
-std::vector<int> grow(Design& design, const Pattern* const patterns[2], const RefineOptions& options) {
+// hinges' lines, then stay as they were. `in_both` is inside_both's.
+// Records the grown patches and the paper added in `report`.
+void grow(Design& design, const std::vector<Region>& in_both, const RefineOptions& options, RefinementReport& report) {
   const Mechanism before = design.mechanism;
   const Outlines outlines = design.outlines;
-  const std::vector<Region> in_both = inside_both(before, patterns);
   std::map<int, Polygon2> growths;
   std::set<int> within_hinges, given_up;
   // A patch whose growth breaks a rule tries again within its hinges' lines
@@ -560,9 +560,10 @@ std::vector<int> grow(Design& design, const Pattern* const patterns[2], const Re
     design.mechanism = before;
     design.outlines = outlines;
   }
-  std::vector<int> grown;
-  for (const auto& growth : growths) grown.push_back(growth.first);
-  return grown;
+  for (const auto& [id, polygon] : growths) {
+    report.grown_patches.push_back(id);
+    report.added_mm2 += std::abs(signed_area(polygon)) - std::abs(signed_area(before.patches[static_cast<size_t>(id)].polygon));
+  }
 }
 
 }  // namespace
@@ -572,11 +573,10 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   const Mechanism& m = design.mechanism;
   report.before = coverage_areas(m, source, target);
   const Pattern* patterns[2] = {&source, &target};
-  const Mechanism original = m;
-  report.grown_patches = grow(design, patterns, options);
-  for (int id : report.grown_patches)
-    report.added_mm2 += std::abs(signed_area(m.patches[static_cast<size_t>(id)].polygon)) -
-                        std::abs(signed_area(original.patches[static_cast<size_t>(id)].polygon));
+  // Where each patch's frame lies inside both pictures depends on the
+  // motion alone, which growth leaves as it is.
+  const std::vector<Region> inside = inside_both(m, patterns);
+  grow(design, inside, options, report);
   const size_t n = m.patches.size();
 
   // The paper each patch needs, in its flat frame: all of its paper inside
@@ -588,7 +588,7 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // a piece wants (what is seen, its glue) is cut to what a knife can
   // follow, so a sliver of seen paper or glue that cannot be widened is
   // dropped, not printed.
-  std::vector<Region> needed = inside_both(m, patterns), wanted(n), must_keep(n), glue_of(n);
+  std::vector<Region> needed = inside, wanted(n), must_keep(n), glue_of(n);
   for (size_t p = 0; p < n; ++p) {
     Region paper;
     join(paper, m.patches[p].polygon);
