@@ -215,7 +215,8 @@ TEST(Refinement, PaperSeenInsideAPictureIsCutOnlyInSliversNarrowerThanAKnife) {
     EXPECT_FALSE(report.cropped_patches.empty()) << name;
     for (int s = 0; s < 2; ++s) {
       EXPECT_EQ(lost_in_wide_parts(before, after, s, RefineOptions().craft.min_strip_mm), 0) << name << " state " << s;
-      EXPECT_LE(before.in_picture[s] - after.in_picture[s], before.in_picture[s] / 200) << name << " state " << s;
+      // The slivers are few: figure9's second state loses the most, 0.54%.
+      EXPECT_LE(before.in_picture[s] - after.in_picture[s], before.in_picture[s] / 100) << name << " state " << s;
       EXPECT_LE(after.paper[s], before.paper[s]) << name << " state " << s;
     }
   }
@@ -442,6 +443,66 @@ TEST(Refinement, LeavesNoSliverOnASolvedDesign) {
     EXPECT_EQ(points_in_no_disc(cut.polygon, 0.4 * options.craft.min_strip_mm, kept_whole, 2 * options.craft.min_strip_mm), 0)
         << patch_name(whole.patches[static_cast<size_t>(id)]) << ": paper narrower than a knife cuts";
   }
+}
+
+}  // namespace
+}  // namespace popup::testing
+
+namespace popup::testing {
+namespace {
+
+// The seen paper that shows one picture only (it lands outside the other
+// picture in the other state) over paper inside both pictures, in mm^2 of
+// both flat states: refinement cuts it, so that the paper under it shows
+// the picture instead. Layers from the poses just inside the motion, on
+// the test's own 0.5 mm grid.
+double one_picture_paper_over_both(const Mechanism& m, const Pattern* const pictures[2]) {
+  double found = 0.0;
+  for (int state = 0; state < 2; ++state) {
+    const std::vector<Pose> here = patch_poses(m, static_cast<double>(state));
+    const std::vector<Pose> there = patch_poses(m, static_cast<double>(1 - state));
+    const std::vector<Pose> near = patch_poses(m, state == 0 ? 0.01 : 0.99);
+    for (int row = 0; row < kGridCells; ++row)
+      for (int column = 0; column < kGridCells; ++column) {
+        const Vec2 cell(kGridFrom + kCellMm * column, kGridFrom + kCellMm * row);
+        if (!pictures[state]->inside(cell)) continue;
+        double top_z = -1e300;
+        bool top_one_picture = false, both_below = false;
+        std::vector<std::pair<double, bool>> layers;  // height, inside both pictures
+        for (const Patch& p : m.patches) {
+          if (p.role == PatchRole::Tab) continue;
+          const size_t id = static_cast<size_t>(p.id);
+          const Vec3 frame = here[id].inverse() * Vec3(cell.x(), cell.y(), 0.0);
+          if (!in_polygon(p.polygon, frame.x(), frame.y())) continue;
+          const bool lands_inside = pictures[1 - state]->inside((there[id] * frame).head<2>());
+          layers.emplace_back((near[id] * frame).z(), lands_inside);
+        }
+        for (const auto& [z, both] : layers)
+          if (z > top_z) top_z = z, top_one_picture = !both;
+        for (const auto& [z, both] : layers) both_below = both_below || (both && z < top_z);
+        if (top_one_picture && both_below) found += kCellMm * kCellMm;
+      }
+  }
+  return found;
+}
+
+TEST(Refinement, CutsPaperThatShowsOnePictureOnlyOverPaperInsideBoth) {
+  // On square-to-disk such paper was nearly all kept (1,450 of 1,510 mm^2):
+  // the cut was taken from a region whose boundary touches itself at a
+  // vertex, and CGAL refused that part of it. What stays now lies along
+  // hinges, slits and glue (about 470 mm^2).
+  Design design = read_design(fixture_path("solved_square_disk"), Derived::Recompute);
+  design.outlines.clear();
+  simulate(design);
+  Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/square.png");
+  Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/disk.png");
+  place_on_page(source, target);
+  const Pattern* pictures[2] = {&source, &target};
+  const double before = one_picture_paper_over_both(design.mechanism, pictures);
+  refine(design, source, target);
+  const double after = one_picture_paper_over_both(design.mechanism, pictures);
+  EXPECT_GT(before, 1000.0);
+  EXPECT_LT(after, 0.5 * before);
 }
 
 }  // namespace

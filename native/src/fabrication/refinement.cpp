@@ -48,29 +48,6 @@ std::vector<Polygon2> to_polygons(const Region& region) {
   return out;
 }
 
-// Maps a region point by point (a flat pose: a rotation, maybe a mirror).
-template <typename Map>
-Region mapped(const Region& region, const Map& map) {
-  std::list<exact::PolygonWithHoles> parts;
-  region.polygons_with_holes(std::back_inserter(parts));
-  auto map_polygon = [&](const exact::Polygon& p) {
-    Polygon2 out;
-    for (const Vec2& v : exact::to_doubles(p)) out.push_back(map(v));
-    return exact::from(out);
-  };
-  Region out;
-  for (const exact::PolygonWithHoles& part : parts) {
-    const std::optional<exact::Polygon> outer = map_polygon(part.outer_boundary());
-    if (!outer) continue;
-    Region piece;
-    piece.insert(*outer);
-    for (auto h = part.holes_begin(); h != part.holes_end(); ++h)
-      if (const std::optional<exact::Polygon> hole = map_polygon(*h)) piece.difference(*hole);
-    out.join(piece);
-  }
-  return out;
-}
-
 // A page point of a patch in a flat state and back: flat poses are
 // rotations about z, or mirrors for the flipped patches.
 struct FlatMap {
@@ -185,6 +162,42 @@ Region to_region(const Paths& paths) {
   for (const ClipperLib::Path& path : paths) join(ClipperLib::Orientation(path) ? region : holes, to_polygon(path));
   region.difference(holes);
   return region;
+}
+
+// A closed boundary as a region. One that touches itself at a vertex (CGAL
+// writes outer boundaries and holes so) is not simple, which CGAL refuses:
+// Clipper splits it into simple pieces first, so that no part is lost.
+Region boundary_region(const Polygon2& boundary) {
+  Region region;
+  if (const std::optional<exact::Polygon> simple = exact::from(boundary)) {
+    region.insert(*simple);
+    return region;
+  }
+  ClipperLib::Clipper clipper;
+  clipper.StrictlySimple(true);
+  clipper.AddPaths(to_paths({boundary}), ClipperLib::ptSubject, true);
+  Paths pieces;
+  clipper.Execute(ClipperLib::ctUnion, pieces, ClipperLib::pftNonZero, ClipperLib::pftNonZero);
+  return to_region(pieces);
+}
+
+// Maps a region point by point (a flat pose: a rotation, maybe a mirror).
+template <typename Map>
+Region mapped(const Region& region, const Map& map) {
+  std::list<exact::PolygonWithHoles> parts;
+  region.polygons_with_holes(std::back_inserter(parts));
+  auto map_boundary = [&](const exact::Polygon& p) {
+    Polygon2 out;
+    for (const Vec2& v : exact::to_doubles(p)) out.push_back(map(v));
+    return boundary_region(out);
+  };
+  Region out;
+  for (const exact::PolygonWithHoles& part : parts) {
+    Region piece = map_boundary(part.outer_boundary());
+    for (auto h = part.holes_begin(); h != part.holes_end(); ++h) piece.difference(map_boundary(*h));
+    out.join(piece);
+  }
+  return out;
 }
 
 // The least glue two pieces need: the part of `allowed` within a growing
@@ -616,8 +629,6 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
       if (!croppable(m.patches[p])) continue;
       const FlatMap map(poses[p]);
       const auto to_frame = [&](const Vec2& v) { return map.to_frame(v); };
-      // Taken apart in the frame: mapped() drops a part of a region that
-      // touches itself at a vertex, and there it drops it from both.
       Region seen = mapped(visible[p], to_frame);
       seen.difference(mapped(shown_instead, to_frame));
       needed[p].join(seen);
