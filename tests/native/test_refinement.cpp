@@ -445,12 +445,6 @@ TEST(Refinement, LeavesNoSliverOnASolvedDesign) {
   }
 }
 
-}  // namespace
-}  // namespace popup::testing
-
-namespace popup::testing {
-namespace {
-
 // The seen paper that shows one picture only (it lands outside the other
 // picture in the other state) over paper inside both pictures, in mm^2 of
 // both flat states: refinement cuts it, so that the paper under it shows
@@ -489,8 +483,8 @@ double one_picture_paper_over_both(const Mechanism& m, const Pattern* const pict
 TEST(Refinement, CutsPaperThatShowsOnePictureOnlyOverPaperInsideBoth) {
   // On square-to-disk such paper was nearly all kept (1,450 of 1,510 mm^2):
   // the cut was taken from a region whose boundary touches itself at a
-  // vertex, and CGAL refused that part of it. What stays now lies along
-  // hinges, slits and glue (about 470 mm^2).
+  // vertex, and CGAL refused that part of it. What stays (about 470 mm^2)
+  // is kept for other reasons: hinge strips, glue, what a knife can cut.
   Design design = read_design(fixture_path("solved_square_disk"), Derived::Recompute);
   design.outlines.clear();
   simulate(design);
