@@ -3,6 +3,8 @@
 #include "popup/patch_outline.h"
 
 #include "popup/collision.h"
+#include "popup/design_check.h"
+#include "popup/motion.h"
 #include "support.h"
 
 namespace popup::testing {
@@ -78,6 +80,88 @@ TEST(PatchOutline, MovingAHingeCornerIsABrokenHinge) {
   j["outlines"] = {{{"patch", 2}, {"polygon", vertices}}};
   const std::string from_file = error_message([&] { design_from_json(j, "edited.json"); });
   EXPECT_EQ(from_file.rfind("edited.json: outlines: patch 2", 0), 0u) << from_file;
+}
+
+// The patch's outline with its edge along hinge `h` cut back to the stretch
+// between fractions s0 and s1 of that edge: elsewhere the edge is moved 2 mm
+// into the patch, off the hinge's line. The edge must not end at the
+// polygon's last vertex.
+Polygon2 hinge_cut_back(const Polygon2& polygon, const Hinge& h, double s0, double s1) {
+  for (size_t k = 0; k + 1 < polygon.size(); ++k) {
+    const Vec2 a = polygon[k], b = polygon[k + 1];
+    if (distance_to_segment(a, h.line[0], h.line[1]) > 1e-9 || distance_to_segment(b, h.line[0], h.line[1]) > 1e-9) continue;
+    const Vec2 inward = Vec2(-(b - a).y(), (b - a).x()).normalized() * 2.0;
+    Polygon2 out(polygon.begin(), polygon.begin() + static_cast<long>(k));
+    const Vec2 q0 = a + s0 * (b - a), q1 = a + s1 * (b - a);
+    if (s0 > 0) out.insert(out.end(), {a + inward, q0 + inward});
+    out.insert(out.end(), {q0, q1});
+    if (s1 < 1) out.insert(out.end(), {q1 + inward, b + inward});
+    else out.push_back(b);
+    out.insert(out.end(), polygon.begin() + static_cast<long>(k) + 2, polygon.end());
+    return out;
+  }
+  ADD_FAILURE() << "no edge of the polygon runs along hinge " << h.id;
+  return polygon;
+}
+
+// The hinge of patch 2 (pm_root's coupler) whose edge is not the polygon's last.
+const Hinge& coupler_hinge(const Mechanism& m) {
+  const Polygon2& poly = m.patches[2].polygon;
+  for (const Hinge& h : m.hinges) {
+    if (h.patches[0] != 2 && h.patches[1] != 2) continue;
+    for (size_t k = 0; k + 1 < poly.size(); ++k)
+      if (distance_to_segment(poly[k], h.line[0], h.line[1]) < 1e-9 && distance_to_segment(poly[k + 1], h.line[0], h.line[1]) < 1e-9)
+        return h;
+  }
+  ADD_FAILURE() << "the coupler has no such hinge";
+  return m.hinges.front();
+}
+
+TEST(PatchOutline, AHingeIsShortenedToWhereBothPatchesStillMeet) {
+  Design d = example("pm_root");
+  const Hinge h = coupler_hinge(d.mechanism);
+  const double length = (h.line[1] - h.line[0]).norm();
+  ASSERT_GT(length, 30.0);
+  const Polygon2 edge_owner = d.mechanism.patches[2].polygon;
+  d.outlines[2] = hinge_cut_back(edge_owner, h, 0.3, 1.0);
+  apply_outlines(d.mechanism, d.outlines);
+  const Hinge& kept = d.mechanism.hinges[static_cast<size_t>(h.id)];
+  EXPECT_NEAR((kept.line[1] - kept.line[0]).norm(), 0.7 * length, 1e-9);
+  // On the same line, so the axis is the same; both ends on both patches' edges.
+  for (const Vec2& end : kept.line) {
+    EXPECT_LT(distance_to_segment(end, h.line[0], h.line[1]), 1e-9);
+    for (int p : kept.patches) EXPECT_LT(distance_to_boundary(d.mechanism.patches[static_cast<size_t>(p)].polygon, end), 1e-9);
+  }
+  // The design still works, and its file keeps the shorter hinge.
+  simulate(d);
+  EXPECT_TRUE(check_design(d).ok()) << check_design(d).failures.front();
+  const std::string path = temp_path("short_hinge.json");
+  write_design(d, path);
+  const Design back = read_design(path);
+  for (int k = 0; k < 2; ++k) EXPECT_LT((back.mechanism.hinges[static_cast<size_t>(h.id)].line[k] - kept.line[k]).norm(), 1e-9);
+}
+
+TEST(PatchOutline, AHingeShorterThanAWorkingHingeOrInTwoPartsIsBroken) {
+  Design d = example("pm_root");
+  const Hinge h = coupler_hinge(d.mechanism);
+  const Mechanism before = d.mechanism;
+  const double length = (h.line[1] - h.line[0]).norm();
+  const double keep = 5.0 / length;  // 5 mm: a working hinge needs 8
+  const std::string message =
+      error_message([&] { apply_outlines(d.mechanism, {{2, hinge_cut_back(before.patches[2].polygon, h, 0.5, 0.5 + keep)}}); });
+  EXPECT_NE(message.find("patch 2 (T3 of node 0): broken hinge " + std::to_string(h.id)), std::string::npos) << message;
+  EXPECT_NE(message.find("keep 5.0 mm of it, and a working hinge needs 8.0 mm"), std::string::npos) << message;
+  // A refused outline leaves the mechanism as it was.
+  EXPECT_EQ(d.mechanism.patches[2].polygon.size(), before.patches[2].polygon.size());
+  EXPECT_LT((d.mechanism.hinges[static_cast<size_t>(h.id)].line[0] - h.line[0]).norm(), 1e-12);
+
+  // A notch into the middle of the hinge's edge leaves it in two parts.
+  const Polygon2& poly = before.patches[2].polygon;
+  size_t edge = 0;
+  while (distance_to_segment(0.5 * (poly[edge] + poly[(edge + 1) % poly.size()]), h.line[0], h.line[1]) > 1e-9) ++edge;
+  const std::string split = error_message([&] { apply_outlines(d.mechanism, {{2, notched(poly, edge, 2.0)}}); });
+  EXPECT_NE(split.find("broken hinge " + std::to_string(h.id)), std::string::npos) << split;
+  EXPECT_NE(split.find("2 separate stretches"), std::string::npos) << split;
 }
 
 TEST(PatchOutline, RefusesClockwiseCrossingAndUnknownPatches) {

@@ -105,10 +105,24 @@ TEST(Refinement, CutsThePaperOutsideBothPicturesTheGroundIncluded) {
 
 TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
   Narrow n;
+  const Mechanism whole = n.design.mechanism;
   const RefineOptions options;
   refine(n.design, n.source, n.target, options);
   const Mechanism& m = n.design.mechanism;
-  for (const Hinge& h : m.hinges)
+  for (const Hinge& h : m.hinges) {
+    const Hinge& tree = whole.hinges[static_cast<size_t>(h.id)];
+    const bool pull_tab = h.node < 0;
+    // The hinges of the picture patches run across the pictures' |x| <= 30
+    // and a little past it, no further: the rest of the strip was redundant.
+    // The pull-tab's is kept whole.
+    const double length = (h.line[1] - h.line[0]).norm();
+    if (pull_tab) {
+      EXPECT_NEAR(length, (tree.line[1] - tree.line[0]).norm(), 1e-9) << "hinge " << h.id;
+    } else {
+      EXPECT_GT(length, 58.0) << "hinge " << h.id;
+      EXPECT_LT(length, 66.0) << "hinge " << h.id;
+    }
+    for (const Vec2& end : h.line) EXPECT_LT(distance_to_segment(end, tree.line[0], tree.line[1]), 1e-9) << "hinge " << h.id;
     for (int side = 0; side < 2; ++side) {
       const Patch& p = m.patches[static_cast<size_t>(h.patches[side])];
       // Points along the whole hinge, and a knife's width into the patch, are still paper.
@@ -121,7 +135,17 @@ TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
                     in_polygon(p.polygon, (q - width * normal).x(), (q - width * normal).y()))
             << "hinge " << h.id << " patch " << p.id << " at " << s;
       }
+      // Beyond it, 2 mm from the tree's hinge at x = +-45, no paper is left.
+      if (pull_tab || p.role == PatchRole::Tab) continue;
+      for (double x : {-45.0, 45.0}) {
+        const double along = (x - tree.line[0].x()) / (tree.line[1].x() - tree.line[0].x());
+        const Vec2 q = tree.line[0] + along * (tree.line[1] - tree.line[0]);
+        EXPECT_FALSE(in_polygon(p.polygon, (q + 2.0 * normal).x(), (q + 2.0 * normal).y()) ||
+                     in_polygon(p.polygon, (q - 2.0 * normal).x(), (q - 2.0 * normal).y()))
+            << "hinge " << h.id << " patch " << p.id << " at x = " << x;
+      }
     }
+  }
   // Away from the hinges, the redundant band is gone: (45, 15) on the coupler.
   EXPECT_FALSE(contains(m.patches[2].polygon, Vec2(45.0, 15.0)));
   EXPECT_TRUE(contains(m.patches[2].polygon, Vec2(0.0, 15.0)));
@@ -135,6 +159,30 @@ TEST(Refinement, KeepsAStripAlongEveryHingeAndTheDesignStillWorks) {
   EXPECT_NEAR(area(back.mechanism.patches[2].polygon), area(m.patches[2].polygon), 1e-9);
   ASSERT_TRUE(back.refinement.has_value());
   EXPECT_EQ(back.refinement->cropped_patches.size(), 4u);
+}
+
+TEST(Refinement, AHingeWherePatchesNeedLittlePaperKeepsAWorkingHinge) {
+  // Pictures 4 mm wide need 4 mm of each hinge; a working hinge needs 8.
+  Narrow n(2.0);
+  const RefineOptions options;
+  const RefinementReport report = refine(n.design, n.source, n.target, options);
+  EXPECT_EQ(report.cropped_patches, (std::vector<int>{0, 1, 2, 3}));
+  for (const Hinge& h : n.design.mechanism.hinges) {
+    if (h.node < 0) continue;
+    const double length = (h.line[1] - h.line[0]).norm();
+    EXPECT_GE(length, options.craft.min_hinge_mm - 1e-6) << "hinge " << h.id;
+    // About the pictures' middle, where the paper is.
+    EXPECT_LT(std::abs(0.5 * (h.line[0].x() + h.line[1].x())), 1.0) << "hinge " << h.id;
+    // The hinge from the ground (patch 0) runs along the pull-tab's, at
+    // y = 10 for |x| <= 10, where the ground keeps paper for the pull-tab:
+    // it keeps that stretch too, or a notch would be left between them.
+    const bool beside_the_pull_tab = h.patches[0] == 0 || h.patches[1] == 0;
+    if (beside_the_pull_tab && std::abs(h.line[0].y() - 10.0) < 1e-9)
+      EXPECT_GE(length, 20.0) << "hinge " << h.id;
+    else
+      EXPECT_LT(length, options.craft.min_hinge_mm + 1.0) << "hinge " << h.id;
+  }
+  EXPECT_TRUE(check_design(n.design).ok());
 }
 
 TEST(Refinement, PaperInsideBothPicturesStaysEvenHiddenAndPatchesGrowIntoIt) {
@@ -497,6 +545,57 @@ TEST(Refinement, CutsPaperThatShowsOnePictureOnlyOverPaperInsideBoth) {
   const double after = one_picture_paper_over_both(design.mechanism, pictures);
   EXPECT_GT(before, 1000.0);
   EXPECT_LT(after, 0.5 * before);
+}
+
+// Distance from (x, y) to the polygon's paper: 0 inside it.
+double distance_to_paper(const Polygon2& polygon, const Vec2& q) {
+  if (in_polygon(polygon, q.x(), q.y())) return 0.0;
+  double best = 1e300;
+  for (size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Vec2 a = polygon[j], e = polygon[i] - polygon[j];
+    const double t = std::clamp((q - a).dot(e) / e.squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + t * e - q).norm());
+  }
+  return best;
+}
+
+TEST(Refinement, AShortenedHingeLeavesNoNotchBetweenItsPatches) {
+  // Solved designs, unrefined. Past the stretch a hinge keeps, the paper of
+  // its two patches must leave the hinge's line at least a notch's width
+  // apart: a knife cannot turn in a narrower gap between them.
+  const RefineOptions options;
+  int shortened = 0;
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"balloon", "rocket"}, {"car", "robot"}, {"egg", "chick"}, {"heart", "rose"}, {"disk", "triangle"}}) {
+    Design design = read_design(fixture_path("solved_" + from + "_" + to), Derived::Recompute);
+    design.outlines.clear();
+    simulate(design);
+    Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + from + ".png");
+    Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + to + ".png");
+    place_on_page(source, target);
+    const Mechanism whole = design.mechanism;
+    refine(design, source, target, options);
+    const Mechanism& m = design.mechanism;
+    for (const Hinge& h : m.hinges) {
+      const Hinge& tree = whole.hinges[static_cast<size_t>(h.id)];
+      const double length = (tree.line[1] - tree.line[0]).norm();
+      const Vec2 d = (tree.line[1] - tree.line[0]) / length;
+      const double lo = d.dot(h.line[0] - tree.line[0]), hi = d.dot(h.line[1] - tree.line[0]);
+      if (hi - lo > length - 1e-6) continue;
+      ++shortened;
+      EXPECT_GE(hi - lo, options.craft.min_hinge_mm - 1e-6) << from << " hinge " << h.id;
+      for (double s = 0.0; s <= length; s += 0.25) {
+        if (s > lo - options.craft.min_notch_mm && s < hi + options.craft.min_notch_mm) continue;
+        const Vec2 q = tree.line[0] + s * d;
+        const double gap = distance_to_paper(m.patches[static_cast<size_t>(h.patches[0])].polygon, q) +
+                           distance_to_paper(m.patches[static_cast<size_t>(h.patches[1])].polygon, q);
+        EXPECT_GE(gap, options.craft.min_notch_mm - 0.05) << from << " hinge " << h.id << " at " << s << " mm";
+      }
+    }
+  }
+  // Most hinges run where their patches need paper all along: 5 of these
+  // designs' hinges are shortened.
+  EXPECT_GE(shortened, 4);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 """The Python module _popup_native: designs as JSON text, checks, patterns."""
 import json
+import math
 import re
 from collections import Counter
 
@@ -247,12 +248,29 @@ def with_outline(design, patch, polygon):
     return json.dumps(edited)
 
 
-def test_an_outline_moving_a_hinge_corner_is_a_broken_hinge(native, simulated):
+def test_an_outline_moving_a_hinge_corner_off_its_line_is_a_broken_hinge(native, simulated):
     design = simulated["pm_root"]
     polygon = [list(v) for v in design["patches"][2]["polygon"]]
-    polygon[0][0] += 3.0
+    polygon[0][1] += 3.0  # pm_root's hinges run along x
     with pytest.raises(native.PopupError, match=r"outlines: patch 2 \(T3 of node 0\): broken hinge"):
         native.validate_design(with_outline(design, 2, polygon))
+
+
+def test_an_outline_moving_a_hinge_corner_along_its_line_shortens_the_hinge(native, simulated):
+    design = simulated["pm_root"]
+    polygon = [list(v) for v in design["patches"][2]["polygon"]]
+    corner = list(polygon[0])
+    polygon[0][0] += 3.0 if polygon[1][0] > polygon[0][0] else -3.0  # along x, into the edge to vertex 1
+
+    def hinge_ending_at(d, point):
+        ends = [h for h in d["hinges"] if 2 in h["patches"] and min(math.dist(e, point) for e in h["line"]) < 1e-9]
+        assert len(ends) == 1
+        return ends[0]
+
+    before = hinge_ending_at(design, corner)
+    after = hinge_ending_at(json.loads(native.simulate(with_outline(design, 2, polygon))), polygon[0])
+    assert after["id"] == before["id"]
+    assert math.dist(*after["line"]) == pytest.approx(math.dist(*before["line"]) - 3.0, abs=1e-9)
 
 
 def test_an_outline_swept_under_the_page_is_a_collision(native, simulated):

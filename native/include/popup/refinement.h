@@ -25,8 +25,15 @@
 //
 // Some paper is kept whatever the pictures, only as far as the mechanism
 // needs it:
-//   - a strip along every hinge of the patch, `CraftLimits::min_strip_mm`
-//     wide (no hinge is ever shortened);
+//   - a strip `CraftLimits::min_strip_mm` wide along each hinge of the
+//     patch, over the stretch where either of its two patches needs paper
+//     next to it, at least `min_hinge_mm` long and whole when what is left
+//     at an end would be shorter: the hinge is shortened to that stretch
+//     (patch_outline.h). Where a cut still leaves paper of either patch
+//     within half a notch of the hinge's line past it, the stretch grows
+//     over that paper and both are cut again, so that no notch is left
+//     between the two patches. Hinges that cross a patch (a slide's, the
+//     pull-tab's) stay whole;
 //   - a strip around every slit, and slide patches whole (a slide patch is
 //     never shorter than its slit needs);
 //   - the glue between a piece and the patch it is glued onto: where either

@@ -14,6 +14,7 @@
 #include "popup/flat_state.h"
 #include "popup/invariants.h"
 #include "popup/motion.h"
+#include "popup/patch_outline.h"
 
 namespace popup {
 
@@ -421,12 +422,69 @@ FailedCheck check_changed(Design& design, const Mechanism& base, const Outlines&
   return failed;
 }
 
-// The paper each patch must keep whatever the pictures: hinge strips and
-// slit surrounds (in its flat frame).
-Region kept_anyway(const Mechanism& m, const Patch& patch, const CraftLimits& craft) {
+bool croppable(const Patch& patch) { return patch.role != PatchRole::Tab && patch.role != PatchRole::Slide; }
+
+// The stretch of a hinge its patches keep, as distances from line[0].
+using Stretch = std::pair<double, double>;
+
+// Whether the hinge may be shortened: it runs along the edges of two
+// croppable patches (apply_outlines keeps any other whole).
+bool shortenable(const Mechanism& m, const Hinge& h) {
+  return std::all_of(std::begin(h.patches), std::end(h.patches), [&](int p) {
+    const Patch& patch = m.patches[static_cast<size_t>(p)];
+    return croppable(patch) && distance_to_boundary(patch.polygon, h.line[0]) < kOutlineToleranceMm &&
+           distance_to_boundary(patch.polygon, h.line[1]) < kOutlineToleranceMm &&
+           distance_to_boundary(patch.polygon, 0.5 * (h.line[0] + h.line[1])) < kOutlineToleranceMm;
+  });
+}
+
+// Each hinge's stretch grown over the paper either of its patches has
+// within `reach` of it (`paper`, in their frames), and to at least a working
+// hinge's length (evenly about that paper, or about the middle when there is
+// none), and whole where what is left at an end would be shorter. `from`
+// are the stretches so far (empty: none yet).
+std::vector<Stretch> kept_hinges(const Mechanism& m, const std::vector<Region>& paper, double reach,
+                                 const std::vector<Stretch>& from, const CraftLimits& craft) {
+  std::vector<Stretch> kept;
+  for (const Hinge& h : m.hinges) {
+    const Vec2 a = h.line[0];
+    const double length = (h.line[1] - a).norm();
+    kept.emplace_back(0.0, length);
+    if (length <= craft.min_hinge_mm || !shortenable(m, h)) continue;
+    const Vec2 d = (h.line[1] - a) / length;
+    auto [lo, hi] = from.empty() ? Stretch{length, 0.0} : from[static_cast<size_t>(h.id)];
+    for (int p : h.patches) {
+      Region near;
+      join(near, strip(a, h.line[1], reach));
+      near.intersection(paper[static_cast<size_t>(p)]);
+      for (const Polygon2& piece : to_polygons(near))
+        for (const Vec2& v : piece) lo = std::min(lo, d.dot(v - a)), hi = std::max(hi, d.dot(v - a));
+    }
+    lo = std::clamp(lo, 0.0, length), hi = std::clamp(hi, 0.0, length);
+    if (lo > hi) lo = hi = 0.5 * length;
+    if (hi - lo < craft.min_hinge_mm) {
+      const double middle = std::clamp(0.5 * (lo + hi), 0.5 * craft.min_hinge_mm, length - 0.5 * craft.min_hinge_mm);
+      lo = middle - 0.5 * craft.min_hinge_mm, hi = middle + 0.5 * craft.min_hinge_mm;
+    }
+    // A stub shorter than a working hinge left at either end saves little
+    // paper, and next to a sharp corner of the patch it is a sliver.
+    if (lo < craft.min_hinge_mm) lo = 0.0;
+    if (hi > length - craft.min_hinge_mm) hi = length;
+    kept.back() = {lo, hi};
+  }
+  return kept;
+}
+
+// The paper each patch must keep whatever the pictures: its hinges' strips
+// over their kept stretches, and slit surrounds (in its flat frame).
+Region kept_anyway(const Mechanism& m, const Patch& patch, const std::vector<Stretch>& hinges, const CraftLimits& craft) {
   Region keep;
   for (const Hinge& h : m.hinges)
-    if (h.patches[0] == patch.id || h.patches[1] == patch.id) join(keep, strip(h.line[0], h.line[1], craft.min_strip_mm));
+    if (h.patches[0] == patch.id || h.patches[1] == patch.id) {
+      const auto [lo, hi] = hinges[static_cast<size_t>(h.id)];
+      const Vec2 d = (h.line[1] - h.line[0]).normalized();
+      join(keep, strip(h.line[0] + lo * d, h.line[0] + hi * d, craft.min_strip_mm));
+    }
   for (const Slit& s : m.slits)
     if (s.patch == patch.id) {
       const Vec2 along = (s.line[1] - s.line[0]).normalized() * craft.min_strip_mm;
@@ -434,8 +492,6 @@ Region kept_anyway(const Mechanism& m, const Patch& patch, const CraftLimits& cr
     }
   return keep;
 }
-
-bool croppable(const Patch& patch) { return patch.role != PatchRole::Tab && patch.role != PatchRole::Slide; }
 
 // Per patch, the points of its flat frame inside both pictures: the source
 // where the patch lies in the first state, the target where it lands in the
@@ -634,117 +690,134 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
       needed[p].join(seen);
     }
   }
-  for (size_t p = 0; p < n; ++p) {
-    if (!croppable(m.patches[p])) continue;
-    must_keep[p] = kept_anyway(m, m.patches[p], options.craft);
-    wanted[p] = must_keep[p];
-    wanted[p].join(needed[p]);
-  }
-  // Glue: a piece and its host need enough of their overlap to hold. Where
-  // both keep paper anyway is the first choice: it adds nothing either
-  // shows. Else as little more as holds, next to the paper the piece keeps.
-  // A piece left whole (the pull-tab's) keeps its whole overlap.
-  for (const Patch& piece : m.patches) {
-    if (piece.glued_to < 0) continue;
-    const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
-    Region overlap;
-    join(overlap, piece.polygon);
-    Region host_region;
-    join(host_region, host.polygon);
-    overlap.intersection(host_region);
-    Region glue = overlap;
-    glue.intersection(wanted[static_cast<size_t>(piece.id)]);
-    glue.intersection(wanted[static_cast<size_t>(host.id)]);
-    glue = to_region(opened(to_paths(to_polygons(glue)), knife_radius(options.craft.min_strip_mm)));
-    std::optional<Region> enough;
-    if (croppable(piece) && exact::area(glue) < options.min_glue_mm2) {
-      Region either = wanted[static_cast<size_t>(piece.id)];
-      either.join(wanted[static_cast<size_t>(host.id)]);
-      either.intersection(overlap);
-      // Grown from the paper the piece keeps, or, when it keeps none, from
-      // one point of the overlap: the least glue that holds it.
-      Region seed = wanted[static_cast<size_t>(piece.id)];
-      if (seed.is_empty()) {
-        const std::vector<Polygon2> start = to_polygons(either.is_empty() ? overlap : either);
-        if (!start.empty()) join(seed, strip(start.front().front(), start.front().front() + Vec2(0.5, 0.0), 0.5));
-      }
-      enough = glue_near(seed, either, options.min_glue_mm2, options.craft);
-      if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2, options.craft);
-      if (enough) glue.join(*enough);
-    }
-    if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
-      // A piece left whole, or one whose overlap is too thin to grow glue
-      // in (a flat tab across a hinge line, a sliver of a narrow host): the
-      // whole overlap, and a knife's width of each beside the other, so that
-      // it still holds. Not a band round the whole piece: with its holes
-      // filled, that kept all of it.
-      const double width = options.craft.min_strip_mm;
-      glue = overlap;
-      for (const auto& [one, other] : {std::pair{&piece, &host}, std::pair{&host, &piece}}) {
-        Region beside = to_region(offset(to_paths({other->polygon}), width));
-        Region own;
-        join(own, one->polygon);
-        beside.intersection(own);
-        glue.join(beside);
-      }
-    }
-    for (const Patch* p : {&piece, &host})
-      if (croppable(*p)) {
-        wanted[static_cast<size_t>(p->id)].join(glue);
-        glue_of[static_cast<size_t>(p->id)].join(glue);
-      }
-  }
-
-  // Each cut on its own first: a cut that breaks its patch's hinges or
-  // slits is undone for that patch.
-  Outlines outlines = design.outlines;
+  // Each hinge keeps a strip only along the stretch where its patches need
+  // paper. Where a cut still leaves paper of either patch close to the
+  // hinge's line past that stretch, the two patches' edges would leave a
+  // notch between them there that no knife follows: the stretch grows over
+  // it and both are cut again.
+  const Outlines outlines = design.outlines;
   std::map<int, Polygon2> cuts;
-  auto cut_patch = [&](const Patch& patch, bool glue_exactly) {
-    cuts.erase(patch.id);
-    Region within;
-    join(within, patch.polygon);
-    const size_t id = static_cast<size_t>(patch.id);
-    Region keep = must_keep[id];
-    if (glue_exactly) keep.join(glue_of[id]);
-    wanted[id].intersection(within);
-    keep.intersection(within);
-    std::optional<Polygon2> outline = refined_outline(patch, wanted[id], keep, options);
-    if (!outline && !glue_exactly && !glue_of[id].is_empty()) {
-      // Nothing the piece wants is as wide as a knife cuts: its glue alone.
-      keep.join(glue_of[id]);
+  std::vector<Stretch> hinges = kept_hinges(m, needed, options.craft.min_strip_mm, {}, options.craft);
+  const size_t reported = report.kept_whole.size();
+  for (int round = 0; round < 3; ++round) {
+    cuts.clear();
+    report.kept_whole.resize(reported);
+    for (size_t p = 0; p < n; ++p) wanted[p] = must_keep[p] = glue_of[p] = Region();
+    for (size_t p = 0; p < n; ++p) {
+      if (!croppable(m.patches[p])) continue;
+      must_keep[p] = kept_anyway(m, m.patches[p], hinges, options.craft);
+      wanted[p] = must_keep[p];
+      wanted[p].join(needed[p]);
+    }
+    // Glue: a piece and its host need enough of their overlap to hold. Where
+    // both keep paper anyway is the first choice: it adds nothing either
+    // shows. Else as little more as holds, next to the paper the piece keeps.
+    // A piece left whole (the pull-tab's) keeps its whole overlap.
+    for (const Patch& piece : m.patches) {
+      if (piece.glued_to < 0) continue;
+      const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
+      Region overlap;
+      join(overlap, piece.polygon);
+      Region host_region;
+      join(host_region, host.polygon);
+      overlap.intersection(host_region);
+      Region glue = overlap;
+      glue.intersection(wanted[static_cast<size_t>(piece.id)]);
+      glue.intersection(wanted[static_cast<size_t>(host.id)]);
+      glue = to_region(opened(to_paths(to_polygons(glue)), knife_radius(options.craft.min_strip_mm)));
+      std::optional<Region> enough;
+      if (croppable(piece) && exact::area(glue) < options.min_glue_mm2) {
+        Region either = wanted[static_cast<size_t>(piece.id)];
+        either.join(wanted[static_cast<size_t>(host.id)]);
+        either.intersection(overlap);
+        // Grown from the paper the piece keeps, or, when it keeps none, from
+        // one point of the overlap: the least glue that holds it.
+        Region seed = wanted[static_cast<size_t>(piece.id)];
+        if (seed.is_empty()) {
+          const std::vector<Polygon2> start = to_polygons(either.is_empty() ? overlap : either);
+          if (!start.empty()) join(seed, strip(start.front().front(), start.front().front() + Vec2(0.5, 0.0), 0.5));
+        }
+        enough = glue_near(seed, either, options.min_glue_mm2, options.craft);
+        if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2, options.craft);
+        if (enough) glue.join(*enough);
+      }
+      if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
+        // A piece left whole, or one whose overlap is too thin to grow glue
+        // in (a flat tab across a hinge line, a sliver of a narrow host): the
+        // whole overlap, and a knife's width of each beside the other, so that
+        // it still holds. Not a band round the whole piece: with its holes
+        // filled, that kept all of it.
+        const double width = options.craft.min_strip_mm;
+        glue = overlap;
+        for (const auto& [one, other] : {std::pair{&piece, &host}, std::pair{&host, &piece}}) {
+          Region beside = to_region(offset(to_paths({other->polygon}), width));
+          Region own;
+          join(own, one->polygon);
+          beside.intersection(own);
+          glue.join(beside);
+        }
+      }
+      for (const Patch* p : {&piece, &host})
+        if (croppable(*p)) {
+          wanted[static_cast<size_t>(p->id)].join(glue);
+          glue_of[static_cast<size_t>(p->id)].join(glue);
+        }
+    }
+
+    // Each cut on its own first: a cut that breaks its patch's hinges or
+    // slits is undone for that patch.
+    auto cut_patch = [&](const Patch& patch, bool glue_exactly) {
+      cuts.erase(patch.id);
+      Region within;
+      join(within, patch.polygon);
+      const size_t id = static_cast<size_t>(patch.id);
+      Region keep = must_keep[id];
+      if (glue_exactly) keep.join(glue_of[id]);
+      wanted[id].intersection(within);
       keep.intersection(within);
-      outline = refined_outline(patch, wanted[id], keep, options);
+      std::optional<Polygon2> outline = refined_outline(patch, wanted[id], keep, options);
+      if (!outline && !glue_exactly && !glue_of[id].is_empty()) {
+        // Nothing the piece wants is as wide as a knife cuts: its glue alone.
+        keep.join(glue_of[id]);
+        keep.intersection(within);
+        outline = refined_outline(patch, wanted[id], keep, options);
+      }
+      if (!outline) return;
+      Mechanism trial = m;
+      try {
+        apply_outlines(trial, {{patch.id, *outline}});
+        cuts[patch.id] = std::move(*outline);
+      } catch (const Error& e) {
+        report.kept_whole.push_back({patch.id, e.what()});
+      }
+    };
+    for (const Patch& patch : m.patches)
+      if (croppable(patch)) cut_patch(patch, false);
+    // Cutting rounds the glue's corners too, and it may no longer hold: that
+    // pair keeps its glue exactly.
+    auto paper_of = [&](const Patch& p) {
+      Region region;
+      join(region, cuts.count(p.id) ? cuts.at(p.id) : p.polygon);
+      return region;
+    };
+    for (const Patch& piece : m.patches) {
+      if (piece.glued_to < 0) continue;
+      const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
+      Region whole_overlap, host_paper;
+      join(whole_overlap, piece.polygon);
+      join(host_paper, host.polygon);
+      whole_overlap.intersection(host_paper);
+      Region overlap = paper_of(piece);
+      overlap.intersection(paper_of(host));
+      if (exact::area(overlap) >= std::min(options.min_glue_mm2, exact::area(whole_overlap)) - 1e-6) continue;
+      for (const Patch* p : {&piece, &host})
+        if (croppable(*p)) cut_patch(*p, true);
     }
-    if (!outline) return;
-    Mechanism trial = m;
-    try {
-      apply_outlines(trial, {{patch.id, *outline}});
-      cuts[patch.id] = std::move(*outline);
-    } catch (const Error& e) {
-      report.kept_whole.push_back({patch.id, e.what()});
-    }
-  };
-  for (const Patch& patch : m.patches)
-    if (croppable(patch)) cut_patch(patch, false);
-  // Cutting rounds the glue's corners too, and it may no longer hold: that
-  // pair keeps its glue exactly.
-  auto paper_of = [&](const Patch& p) {
-    Region region;
-    join(region, cuts.count(p.id) ? cuts.at(p.id) : p.polygon);
-    return region;
-  };
-  for (const Patch& piece : m.patches) {
-    if (piece.glued_to < 0) continue;
-    const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
-    Region whole_overlap, host_paper;
-    join(whole_overlap, piece.polygon);
-    join(host_paper, host.polygon);
-    whole_overlap.intersection(host_paper);
-    Region overlap = paper_of(piece);
-    overlap.intersection(paper_of(host));
-    if (exact::area(overlap) >= std::min(options.min_glue_mm2, exact::area(whole_overlap)) - 1e-6) continue;
-    for (const Patch* p : {&piece, &host})
-      if (croppable(*p)) cut_patch(*p, true);
+    std::vector<Region> kept(n);
+    for (const Patch& patch : m.patches) kept[static_cast<size_t>(patch.id)] = paper_of(patch);
+    std::vector<Stretch> longer = kept_hinges(m, kept, 0.5 * options.craft.min_notch_mm, hinges, options.craft);
+    if (longer == hinges) break;
+    hinges = std::move(longer);
   }
   // Then all together, checked over the motion; the patches a failure names
   // keep their whole paper, and the rest is checked again.
