@@ -164,6 +164,21 @@ TEST(PatchOutline, AHingeShorterThanAWorkingHingeOrInTwoPartsIsBroken) {
   EXPECT_NE(split.find("2 separate stretches"), std::string::npos) << split;
 }
 
+TEST(PatchOutline, AnOutlineAFewMicrometresOffAHingeStillRunsAlongIt) {
+  // Cutting leaves vertices a few micrometres off a hinge where Clipper
+  // rounds an arc next to it (5 um on a solved square-to-disk design,
+  // whose patch was then kept whole): far under a printer's dot. A tenth
+  // of a millimetre is a broken hinge.
+  Design d = example("pm_root");
+  const Hinge h = coupler_hinge(d.mechanism);
+  const Polygon2& poly = d.mechanism.patches[2].polygon;
+  size_t edge = 0;
+  while (distance_to_segment(0.5 * (poly[edge] + poly[(edge + 1) % poly.size()]), h.line[0], h.line[1]) > 1e-9) ++edge;
+  EXPECT_NO_THROW(apply_outlines(d.mechanism, {{2, notched(poly, edge, 0.005)}}));
+  const std::string message = error_message([&] { apply_outlines(d.mechanism, {{2, notched(poly, edge, 0.1)}}); });
+  EXPECT_NE(message.find("broken hinge " + std::to_string(h.id)), std::string::npos) << message;
+}
+
 TEST(PatchOutline, RefusesClockwiseCrossingAndUnknownPatches) {
   Design d = example("pm_root");
   Polygon2 reversed(d.mechanism.patches[2].polygon.rbegin(), d.mechanism.patches[2].polygon.rend());

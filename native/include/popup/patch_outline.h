@@ -21,8 +21,10 @@
 namespace popup {
 
 // How far an outline may stray from a hinge's line and still run along it,
-// or from a hinge's or slit's end and still hold it.
-constexpr double kOutlineToleranceMm = 1e-3;
+// or from a hinge's or slit's end and still hold it: 10 um, far under a
+// printer's dot (42 um at 600 dpi). Cutting leaves vertices a few um off
+// where Clipper rounds an arc next to a hinge.
+constexpr double kOutlineToleranceMm = 1e-2;
 
 // Patch id -> its replacement outline (flat layout, mm).
 using Outlines = std::map<int, Polygon2>;
