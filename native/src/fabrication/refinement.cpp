@@ -635,6 +635,133 @@ void grow(Design& design, const std::vector<Region>& in_both, const RefineOption
   }
 }
 
+// One round of cuts: each croppable patch cut to the paper it needs
+// (`needed`, in its frame), its hinges' strips over `hinges`, its slit
+// surrounds and its glue, and checked on its own (apply_outlines). A cut
+// that breaks its patch's hinges or slits is left out, and `kept_whole`
+// says why. The strips and surrounds (must_keep) are kept exactly; all
+// else a piece wants (what is seen, its glue) is cut to what a knife can
+// follow, so a sliver of seen paper or glue that cannot be widened is
+// dropped, not printed.
+std::map<int, Polygon2> cut_patches(const Mechanism& m, const std::vector<Region>& needed,
+                                    const std::vector<Stretch>& hinges, const RefineOptions& options,
+                                    std::vector<KeptWhole>& kept_whole) {
+  const size_t n = m.patches.size();
+  std::vector<Region> wanted(n), must_keep(n), glue_of(n);
+  std::map<int, Polygon2> cuts;
+  for (size_t p = 0; p < n; ++p) {
+    if (!croppable(m.patches[p])) continue;
+    must_keep[p] = kept_anyway(m, m.patches[p], hinges, options.craft);
+    wanted[p] = must_keep[p];
+    wanted[p].join(needed[p]);
+  }
+  // Glue: a piece and its host need enough of their overlap to hold. Where
+  // both keep paper anyway is the first choice: it adds nothing either
+  // shows. Else as little more as holds, next to the paper the piece keeps.
+  // A piece left whole (the pull-tab's) keeps its whole overlap.
+  for (const Patch& piece : m.patches) {
+    if (piece.glued_to < 0) continue;
+    const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
+    Region overlap;
+    join(overlap, piece.polygon);
+    Region host_region;
+    join(host_region, host.polygon);
+    overlap.intersection(host_region);
+    Region glue = overlap;
+    glue.intersection(wanted[static_cast<size_t>(piece.id)]);
+    glue.intersection(wanted[static_cast<size_t>(host.id)]);
+    glue = to_region(opened(to_paths(to_polygons(glue)), knife_radius(options.craft.min_strip_mm)));
+    std::optional<Region> enough;
+    if (croppable(piece) && exact::area(glue) < options.min_glue_mm2) {
+      Region either = wanted[static_cast<size_t>(piece.id)];
+      either.join(wanted[static_cast<size_t>(host.id)]);
+      either.intersection(overlap);
+      // Grown from the paper the piece keeps, or, when it keeps none, from
+      // one point of the overlap: the least glue that holds it.
+      Region seed = wanted[static_cast<size_t>(piece.id)];
+      if (seed.is_empty()) {
+        const std::vector<Polygon2> start = to_polygons(either.is_empty() ? overlap : either);
+        if (!start.empty()) join(seed, strip(start.front().front(), start.front().front() + Vec2(0.5, 0.0), 0.5));
+      }
+      enough = glue_near(seed, either, options.min_glue_mm2, options.craft);
+      if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2, options.craft);
+      if (enough) glue.join(*enough);
+    }
+    if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
+      // A piece left whole, or one whose overlap is too thin to grow glue
+      // in (a flat tab across a hinge line, a sliver of a narrow host): the
+      // whole overlap, and a knife's width of each beside the other, so that
+      // it still holds. Not a band round the whole piece: with its holes
+      // filled, that kept all of it.
+      const double width = options.craft.min_strip_mm;
+      glue = overlap;
+      for (const auto& [one, other] : {std::pair{&piece, &host}, std::pair{&host, &piece}}) {
+        Region beside = to_region(offset(to_paths({other->polygon}), width));
+        Region own;
+        join(own, one->polygon);
+        beside.intersection(own);
+        glue.join(beside);
+      }
+    }
+    for (const Patch* p : {&piece, &host})
+      if (croppable(*p)) {
+        wanted[static_cast<size_t>(p->id)].join(glue);
+        glue_of[static_cast<size_t>(p->id)].join(glue);
+      }
+  }
+
+  // Each cut on its own first: a cut that breaks its patch's hinges or
+  // slits is undone for that patch.
+  auto cut_patch = [&](const Patch& patch, bool glue_exactly) {
+    cuts.erase(patch.id);
+    Region within;
+    join(within, patch.polygon);
+    const size_t id = static_cast<size_t>(patch.id);
+    Region keep = must_keep[id];
+    if (glue_exactly) keep.join(glue_of[id]);
+    wanted[id].intersection(within);
+    keep.intersection(within);
+    std::optional<Polygon2> outline = refined_outline(patch, wanted[id], keep, options);
+    if (!outline && !glue_exactly && !glue_of[id].is_empty()) {
+      // Nothing the piece wants is as wide as a knife cuts: its glue alone.
+      keep.join(glue_of[id]);
+      keep.intersection(within);
+      outline = refined_outline(patch, wanted[id], keep, options);
+    }
+    if (!outline) return;
+    Mechanism trial = m;
+    try {
+      apply_outlines(trial, {{patch.id, *outline}});
+      cuts[patch.id] = std::move(*outline);
+    } catch (const Error& e) {
+      kept_whole.push_back({patch.id, e.what()});
+    }
+  };
+  for (const Patch& patch : m.patches)
+    if (croppable(patch)) cut_patch(patch, false);
+  // Cutting rounds the glue's corners too, and it may no longer hold: that
+  // pair keeps its glue exactly.
+  auto paper_of = [&](const Patch& p) {
+    Region region;
+    join(region, cuts.count(p.id) ? cuts.at(p.id) : p.polygon);
+    return region;
+  };
+  for (const Patch& piece : m.patches) {
+    if (piece.glued_to < 0) continue;
+    const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
+    Region whole_overlap, host_paper;
+    join(whole_overlap, piece.polygon);
+    join(host_paper, host.polygon);
+    whole_overlap.intersection(host_paper);
+    Region overlap = paper_of(piece);
+    overlap.intersection(paper_of(host));
+    if (exact::area(overlap) >= std::min(options.min_glue_mm2, exact::area(whole_overlap)) - 1e-6) continue;
+    for (const Patch* p : {&piece, &host})
+      if (croppable(*p)) cut_patch(*p, true);
+  }
+  return cuts;
+}
+
 }  // namespace
 
 RefinementReport refine(Design& design, const Pattern& source, const Pattern& target, const RefineOptions& options) {
@@ -653,11 +780,7 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // picture, unless that paper shows that picture only (in the other state
   // it lies outside the other picture) and paper inside both pictures lies
   // under it: cut, it leaves that paper to show the picture there.
-  // must_keep: the hinge strips and slit surrounds, kept exactly; all else
-  // a piece wants (what is seen, its glue) is cut to what a knife can
-  // follow, so a sliver of seen paper or glue that cannot be widened is
-  // dropped, not printed.
-  std::vector<Region> needed = inside, wanted(n), must_keep(n), glue_of(n);
+  std::vector<Region> needed = inside;
   for (size_t p = 0; p < n; ++p) {
     Region paper;
     join(paper, m.patches[p].polygon);
@@ -694,127 +817,17 @@ RefinementReport refine(Design& design, const Pattern& source, const Pattern& ta
   // paper. Where a cut still leaves paper of either patch close to the
   // hinge's line past that stretch, the two patches' edges would leave a
   // notch between them there that no knife follows: the stretch grows over
-  // it and both are cut again.
+  // it and all are cut again.
   const Outlines outlines = design.outlines;
   std::map<int, Polygon2> cuts;
   std::vector<Stretch> hinges = kept_hinges(m, needed, options.craft.min_strip_mm, {}, options.craft);
   const size_t reported = report.kept_whole.size();
   for (int round = 0; round < 3; ++round) {
-    cuts.clear();
     report.kept_whole.resize(reported);
-    for (size_t p = 0; p < n; ++p) wanted[p] = must_keep[p] = glue_of[p] = Region();
-    for (size_t p = 0; p < n; ++p) {
-      if (!croppable(m.patches[p])) continue;
-      must_keep[p] = kept_anyway(m, m.patches[p], hinges, options.craft);
-      wanted[p] = must_keep[p];
-      wanted[p].join(needed[p]);
-    }
-    // Glue: a piece and its host need enough of their overlap to hold. Where
-    // both keep paper anyway is the first choice: it adds nothing either
-    // shows. Else as little more as holds, next to the paper the piece keeps.
-    // A piece left whole (the pull-tab's) keeps its whole overlap.
-    for (const Patch& piece : m.patches) {
-      if (piece.glued_to < 0) continue;
-      const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
-      Region overlap;
-      join(overlap, piece.polygon);
-      Region host_region;
-      join(host_region, host.polygon);
-      overlap.intersection(host_region);
-      Region glue = overlap;
-      glue.intersection(wanted[static_cast<size_t>(piece.id)]);
-      glue.intersection(wanted[static_cast<size_t>(host.id)]);
-      glue = to_region(opened(to_paths(to_polygons(glue)), knife_radius(options.craft.min_strip_mm)));
-      std::optional<Region> enough;
-      if (croppable(piece) && exact::area(glue) < options.min_glue_mm2) {
-        Region either = wanted[static_cast<size_t>(piece.id)];
-        either.join(wanted[static_cast<size_t>(host.id)]);
-        either.intersection(overlap);
-        // Grown from the paper the piece keeps, or, when it keeps none, from
-        // one point of the overlap: the least glue that holds it.
-        Region seed = wanted[static_cast<size_t>(piece.id)];
-        if (seed.is_empty()) {
-          const std::vector<Polygon2> start = to_polygons(either.is_empty() ? overlap : either);
-          if (!start.empty()) join(seed, strip(start.front().front(), start.front().front() + Vec2(0.5, 0.0), 0.5));
-        }
-        enough = glue_near(seed, either, options.min_glue_mm2, options.craft);
-        if (!enough) enough = glue_near(seed, overlap, options.min_glue_mm2, options.craft);
-        if (enough) glue.join(*enough);
-      }
-      if (!croppable(piece) || (exact::area(glue) < options.min_glue_mm2 && !enough)) {
-        // A piece left whole, or one whose overlap is too thin to grow glue
-        // in (a flat tab across a hinge line, a sliver of a narrow host): the
-        // whole overlap, and a knife's width of each beside the other, so that
-        // it still holds. Not a band round the whole piece: with its holes
-        // filled, that kept all of it.
-        const double width = options.craft.min_strip_mm;
-        glue = overlap;
-        for (const auto& [one, other] : {std::pair{&piece, &host}, std::pair{&host, &piece}}) {
-          Region beside = to_region(offset(to_paths({other->polygon}), width));
-          Region own;
-          join(own, one->polygon);
-          beside.intersection(own);
-          glue.join(beside);
-        }
-      }
-      for (const Patch* p : {&piece, &host})
-        if (croppable(*p)) {
-          wanted[static_cast<size_t>(p->id)].join(glue);
-          glue_of[static_cast<size_t>(p->id)].join(glue);
-        }
-    }
-
-    // Each cut on its own first: a cut that breaks its patch's hinges or
-    // slits is undone for that patch.
-    auto cut_patch = [&](const Patch& patch, bool glue_exactly) {
-      cuts.erase(patch.id);
-      Region within;
-      join(within, patch.polygon);
-      const size_t id = static_cast<size_t>(patch.id);
-      Region keep = must_keep[id];
-      if (glue_exactly) keep.join(glue_of[id]);
-      wanted[id].intersection(within);
-      keep.intersection(within);
-      std::optional<Polygon2> outline = refined_outline(patch, wanted[id], keep, options);
-      if (!outline && !glue_exactly && !glue_of[id].is_empty()) {
-        // Nothing the piece wants is as wide as a knife cuts: its glue alone.
-        keep.join(glue_of[id]);
-        keep.intersection(within);
-        outline = refined_outline(patch, wanted[id], keep, options);
-      }
-      if (!outline) return;
-      Mechanism trial = m;
-      try {
-        apply_outlines(trial, {{patch.id, *outline}});
-        cuts[patch.id] = std::move(*outline);
-      } catch (const Error& e) {
-        report.kept_whole.push_back({patch.id, e.what()});
-      }
-    };
-    for (const Patch& patch : m.patches)
-      if (croppable(patch)) cut_patch(patch, false);
-    // Cutting rounds the glue's corners too, and it may no longer hold: that
-    // pair keeps its glue exactly.
-    auto paper_of = [&](const Patch& p) {
-      Region region;
-      join(region, cuts.count(p.id) ? cuts.at(p.id) : p.polygon);
-      return region;
-    };
-    for (const Patch& piece : m.patches) {
-      if (piece.glued_to < 0) continue;
-      const Patch& host = m.patches[static_cast<size_t>(piece.glued_to)];
-      Region whole_overlap, host_paper;
-      join(whole_overlap, piece.polygon);
-      join(host_paper, host.polygon);
-      whole_overlap.intersection(host_paper);
-      Region overlap = paper_of(piece);
-      overlap.intersection(paper_of(host));
-      if (exact::area(overlap) >= std::min(options.min_glue_mm2, exact::area(whole_overlap)) - 1e-6) continue;
-      for (const Patch* p : {&piece, &host})
-        if (croppable(*p)) cut_patch(*p, true);
-    }
+    cuts = cut_patches(m, needed, hinges, options, report.kept_whole);
     std::vector<Region> kept(n);
-    for (const Patch& patch : m.patches) kept[static_cast<size_t>(patch.id)] = paper_of(patch);
+    for (const Patch& patch : m.patches)
+      join(kept[static_cast<size_t>(patch.id)], cuts.count(patch.id) ? cuts.at(patch.id) : patch.polygon);
     std::vector<Stretch> longer = kept_hinges(m, kept, 0.5 * options.craft.min_notch_mm, hinges, options.craft);
     if (longer == hinges) break;
     hinges = std::move(longer);
