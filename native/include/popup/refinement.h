@@ -31,9 +31,9 @@
 //     at an end would be shorter: the hinge is shortened to that stretch
 //     (patch_outline.h). Where a cut still leaves paper of either patch
 //     within half a notch of the hinge's line past it, the stretch grows
-//     over that paper and both are cut again, so that no notch is left
-//     between the two patches. Hinges that cross a patch (a slide's, the
-//     pull-tab's) stay whole;
+//     over that paper and every patch is cut again, so that no notch is
+//     left between the two patches. A hinge of a slide or pull-tab patch
+//     stays whole;
 //   - a strip around every slit, and slide patches whole (a slide patch is
 //     never shorter than its slit needs);
 //   - the glue between a piece and the patch it is glued onto: where either
