@@ -82,37 +82,42 @@ TEST(PatchOutline, MovingAHingeCornerIsABrokenHinge) {
   EXPECT_EQ(from_file.rfind("edited.json: outlines: patch 2", 0), 0u) << from_file;
 }
 
-// The patch's outline with its edge along hinge `h` cut back to the stretch
-// between fractions s0 and s1 of that edge: elsewhere the edge is moved 2 mm
-// into the patch, off the hinge's line. The edge must not end at the
-// polygon's last vertex.
-Polygon2 hinge_cut_back(const Polygon2& polygon, const Hinge& h, double s0, double s1) {
-  for (size_t k = 0; k + 1 < polygon.size(); ++k) {
-    const Vec2 a = polygon[k], b = polygon[k + 1];
-    if (distance_to_segment(a, h.line[0], h.line[1]) > 1e-9 || distance_to_segment(b, h.line[0], h.line[1]) > 1e-9) continue;
-    const Vec2 inward = Vec2(-(b - a).y(), (b - a).x()).normalized() * 2.0;
-    Polygon2 out(polygon.begin(), polygon.begin() + static_cast<long>(k));
-    const Vec2 q0 = a + s0 * (b - a), q1 = a + s1 * (b - a);
-    if (s0 > 0) out.insert(out.end(), {a + inward, q0 + inward});
-    out.insert(out.end(), {q0, q1});
-    if (s1 < 1) out.insert(out.end(), {q1 + inward, b + inward});
-    else out.push_back(b);
-    out.insert(out.end(), polygon.begin() + static_cast<long>(k) + 2, polygon.end());
-    return out;
-  }
-  ADD_FAILURE() << "no edge of the polygon runs along hinge " << h.id;
-  return polygon;
+// The k of the polygon's edge k -> k + 1 that runs along hinge `h` and does
+// not end at the polygon's last vertex; the polygon's size when none does.
+size_t edge_along(const Polygon2& polygon, const Hinge& h) {
+  for (size_t k = 0; k + 1 < polygon.size(); ++k)
+    if (distance_to_segment(polygon[k], h.line[0], h.line[1]) < 1e-9 &&
+        distance_to_segment(polygon[k + 1], h.line[0], h.line[1]) < 1e-9)
+      return k;
+  return polygon.size();
 }
 
-// The hinge of patch 2 (pm_root's coupler) whose edge is not the polygon's last.
-const Hinge& coupler_hinge(const Mechanism& m) {
-  const Polygon2& poly = m.patches[2].polygon;
-  for (const Hinge& h : m.hinges) {
-    if (h.patches[0] != 2 && h.patches[1] != 2) continue;
-    for (size_t k = 0; k + 1 < poly.size(); ++k)
-      if (distance_to_segment(poly[k], h.line[0], h.line[1]) < 1e-9 && distance_to_segment(poly[k + 1], h.line[0], h.line[1]) < 1e-9)
-        return h;
+// The patch's outline with its edge along hinge `h` cut back to the stretch
+// between fractions s0 and s1 of that edge: elsewhere the edge is moved 2 mm
+// into the patch, off the hinge's line.
+Polygon2 hinge_cut_back(const Polygon2& polygon, const Hinge& h, double s0, double s1) {
+  const size_t k = edge_along(polygon, h);
+  if (k == polygon.size()) {
+    ADD_FAILURE() << "no edge of the polygon runs along hinge " << h.id;
+    return polygon;
   }
+  const Vec2 a = polygon[k], b = polygon[k + 1];
+  const Vec2 inward = Vec2(-(b - a).y(), (b - a).x()).normalized() * 2.0;
+  Polygon2 out(polygon.begin(), polygon.begin() + static_cast<long>(k));
+  const Vec2 q0 = a + s0 * (b - a), q1 = a + s1 * (b - a);
+  if (s0 > 0) out.insert(out.end(), {a + inward, q0 + inward});
+  out.insert(out.end(), {q0, q1});
+  if (s1 < 1) out.insert(out.end(), {q1 + inward, b + inward});
+  else out.push_back(b);
+  out.insert(out.end(), polygon.begin() + static_cast<long>(k) + 2, polygon.end());
+  return out;
+}
+
+// The hinge of patch 2 (pm_root's coupler) that edge_along finds.
+const Hinge& coupler_hinge(const Mechanism& m) {
+  for (const Hinge& h : m.hinges)
+    if ((h.patches[0] == 2 || h.patches[1] == 2) && edge_along(m.patches[2].polygon, h) < m.patches[2].polygon.size())
+      return h;
   ADD_FAILURE() << "the coupler has no such hinge";
   return m.hinges.front();
 }
@@ -157,8 +162,7 @@ TEST(PatchOutline, AHingeShorterThanAWorkingHingeOrInTwoPartsIsBroken) {
 
   // A notch into the middle of the hinge's edge leaves it in two parts.
   const Polygon2& poly = before.patches[2].polygon;
-  size_t edge = 0;
-  while (distance_to_segment(0.5 * (poly[edge] + poly[(edge + 1) % poly.size()]), h.line[0], h.line[1]) > 1e-9) ++edge;
+  const size_t edge = edge_along(poly, h);
   const std::string split = error_message([&] { apply_outlines(d.mechanism, {{2, notched(poly, edge, 2.0)}}); });
   EXPECT_NE(split.find("broken hinge " + std::to_string(h.id)), std::string::npos) << split;
   EXPECT_NE(split.find("2 separate stretches"), std::string::npos) << split;
@@ -172,8 +176,7 @@ TEST(PatchOutline, AnOutlineAFewMicrometresOffAHingeStillRunsAlongIt) {
   Design d = example("pm_root");
   const Hinge h = coupler_hinge(d.mechanism);
   const Polygon2& poly = d.mechanism.patches[2].polygon;
-  size_t edge = 0;
-  while (distance_to_segment(0.5 * (poly[edge] + poly[(edge + 1) % poly.size()]), h.line[0], h.line[1]) > 1e-9) ++edge;
+  const size_t edge = edge_along(poly, h);
   EXPECT_NO_THROW(apply_outlines(d.mechanism, {{2, notched(poly, edge, 0.005)}}));
   const std::string message = error_message([&] { apply_outlines(d.mechanism, {{2, notched(poly, edge, 0.1)}}); });
   EXPECT_NE(message.find("broken hinge " + std::to_string(h.id)), std::string::npos) << message;
