@@ -598,5 +598,85 @@ TEST(Refinement, AShortenedHingeLeavesNoNotchBetweenItsPatches) {
   EXPECT_GE(shortened, 4);
 }
 
+// A slide must still run along all of its hinge, and at every state of the
+// motion its paper must cross its slit, with paper on both sides: a slide
+// that leaves its slit cannot find it again.
+void expect_through_its_slit(const Mechanism& m, const Slider& slider, const std::string& design) {
+  const Polygon2& paper = m.patches[static_cast<size_t>(slider.patch)].polygon;
+  const Vec2 up = slider.towards_slit;
+  for (double x = slider.hinge_start + 0.25; x < slider.hinge_end; x += 0.5) {
+    const Vec2 q = slider.hinge_line.at(x) + 0.5 * up;
+    EXPECT_TRUE(in_polygon(paper, q.x(), q.y())) << design << ": slide " << slider.patch << " left its hinge at " << x;
+  }
+  const Slit& slit = *std::find_if(m.slits.begin(), m.slits.end(), [&](const Slit& s) { return s.slide_patch == slider.patch; });
+  constexpr std::array<double, 3> kBeforeOnAndPast = {-2.0, 0.0, 2.0};
+  for (int k = 1; k < 40; ++k) {
+    const std::vector<Pose> poses = patch_poses(m, k / 40.0);
+    const Pose to_slide = poses[static_cast<size_t>(slider.patch)].inverse() * poses[static_cast<size_t>(slit.patch)];
+    bool through = false;
+    for (int j = 0; j <= 100 && !through; ++j) {
+      const Vec2 on_slit = slit.line[0] + (slit.line[1] - slit.line[0]) * (j / 100.0);
+      const Vec3 q = to_slide * Vec3(on_slit.x(), on_slit.y(), 0.0);
+      ASSERT_NEAR(q.z(), 0.0, 1e-6);
+      through = std::all_of(kBeforeOnAndPast.begin(), kBeforeOnAndPast.end(), [&](double along) {
+        const Vec2 p = q.head<2>() + along * up;
+        return in_polygon(paper, p.x(), p.y());
+      });
+    }
+    EXPECT_TRUE(through) << design << ": slide " << slider.patch << " is not through its slit at t = " << k / 40.0;
+  }
+}
+
+TEST(Refinement, ASlideThatShowsNothingKeepsAStripThroughItsSlit) {
+  // sm_on_pm's slide spans |x| <= 20: pictures of x >= 25 need none of it.
+  Design design = example("sm_on_pm");
+  simulate(design);
+  Pattern source = load_pattern(write_picture("refine_slide_source", [](double x, double y) {
+    return x >= 25 && x <= 50 && y >= -40 && y <= 40;
+  }));
+  Pattern target = load_pattern(write_picture("refine_slide_target", [](double x, double y) {
+    return x >= 25 && x <= 50 && y >= -70 && y <= 10;
+  }));
+  PageOptions page;
+  page.margin_mm = 5.0;
+  place_on_page(source, target, page);
+  const Mechanism whole = design.mechanism;
+  const RefinementReport report = refine(design, source, target, RefineOptions{});
+  ASSERT_TRUE(check_design(design).ok());
+  const Mechanism& m = design.mechanism;
+  ASSERT_EQ(m.sliders.size(), 1u);
+  const Slider& slider = m.sliders.front();
+  EXPECT_TRUE(std::count(report.cropped_patches.begin(), report.cropped_patches.end(), slider.patch));
+  // Its hinge's strip and one strip from there through the slit: under a
+  // third of its 40 x 50 mm.
+  EXPECT_LT(area(m.patches[static_cast<size_t>(slider.patch)].polygon),
+            area(whole.patches[static_cast<size_t>(slider.patch)].polygon) / 3.0);
+  expect_through_its_slit(m, slider, "sm_on_pm");
+}
+
+TEST(Refinement, ASlideIsCutToWhatItShowsAndStaysThroughItsSlit) {
+  int cut = 0, slides = 0;
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"car", "robot"}, {"egg", "chick"}, {"disk", "triangle"}, {"square", "disk"}, {"square", "triangle"}}) {
+    Design design = read_design(fixture_path("solved_" + from + "_" + to), Derived::Recompute);
+    design.outlines.clear();
+    simulate(design);
+    Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + from + ".png");
+    Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + to + ".png");
+    place_on_page(source, target);
+    const Mechanism whole = design.mechanism;
+    refine(design, source, target, RefineOptions{});
+    ASSERT_TRUE(check_design(design).ok()) << from;
+    for (const Slider& slider : design.mechanism.sliders) {
+      ++slides;
+      const double before = area(whole.patches[static_cast<size_t>(slider.patch)].polygon);
+      cut += area(design.mechanism.patches[static_cast<size_t>(slider.patch)].polygon) < before - 1.0;
+      expect_through_its_slit(design.mechanism, slider, from + " to " + to);
+    }
+  }
+  EXPECT_EQ(slides, 7);
+  EXPECT_GE(cut, 5) << "of " << slides;
+}
+
 }  // namespace
 }  // namespace popup::testing

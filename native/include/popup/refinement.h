@@ -34,8 +34,12 @@
 //     over that paper and every patch is cut again, so that no notch is
 //     left between the two patches. A hinge of a slide or pull-tab patch
 //     stays whole;
-//   - a strip around every slit, and slide patches whole (a slide patch is
-//     never shorter than its slit needs);
+//   - a strip around every slit;
+//   - on a slide patch, besides its hinge's strip, a spine twice
+//     `min_strip_mm` wide from its hinge to its far edge, where it costs
+//     least beyond the paper the slide shows, so that it stays through its
+//     slit over the whole motion. A slide is never grown: its slit is cut
+//     to its width;
 //   - the glue between a piece and the patch it is glued onto: where either
 //     of them keeps paper anyway, or their whole overlap when that leaves
 //     too little to hold;

@@ -422,7 +422,8 @@ FailedCheck check_changed(Design& design, const Mechanism& base, const Outlines&
   return failed;
 }
 
-bool croppable(const Patch& patch) { return patch.role != PatchRole::Tab && patch.role != PatchRole::Slide; }
+// The pull-tab's pieces are printed whole: a person pulls on them.
+bool croppable(const Patch& patch) { return patch.role != PatchRole::Tab; }
 
 // The stretch of a hinge its patches keep, as distances from line[0].
 using Stretch = std::pair<double, double>;
@@ -475,9 +476,38 @@ std::vector<Stretch> kept_hinges(const Mechanism& m, const std::vector<Region>& 
   return kept;
 }
 
+// The strip a slide patch keeps from its hinge to its far edge, as wide as
+// a hinge strip either side, so that it stays through its slit over the
+// whole motion: where it costs least beyond the paper the slide needs.
+Polygon2 slide_spine(const Slider& slider, const Region& needed, const CraftLimits& craft) {
+  const double w = craft.min_strip_mm;
+  const Line2& hinge = slider.hinge_line;
+  const Vec2 up = slider.towards_slit * slider.length;
+  auto spine_at = [&](double x) {
+    const double lo = std::max(slider.hinge_start, x - w), hi = std::min(slider.hinge_end, x + w);
+    return Polygon2{hinge.at(lo), hinge.at(hi), hinge.at(hi) + up, hinge.at(lo) + up};
+  };
+  Polygon2 best;
+  double best_cost = 1e300;
+  constexpr int kPlaces = 16;
+  for (int k = 0; k <= kPlaces; ++k) {
+    const double x = slider.hinge_start + w + (slider.hinge_end - slider.hinge_start - 2 * w) * k / kPlaces;
+    Polygon2 spine = spine_at(x);
+    if (signed_area(spine) < 0) std::reverse(spine.begin(), spine.end());
+    Region extra;
+    join(extra, spine);
+    extra.difference(needed);
+    const double cost = exact::area(extra);
+    if (cost < best_cost - 1e-6) best_cost = cost, best = std::move(spine);
+  }
+  return best;
+}
+
 // The paper each patch must keep whatever the pictures: its hinges' strips
-// over their kept stretches, and slit surrounds (in its flat frame).
-Region kept_anyway(const Mechanism& m, const Patch& patch, const std::vector<Stretch>& hinges, const CraftLimits& craft) {
+// over their kept stretches, slit surrounds, and a slide's spine (in its
+// flat frame). `needed` is the paper the patch needs to show the pictures.
+Region kept_anyway(const Mechanism& m, const Patch& patch, const std::vector<Stretch>& hinges, const Region& needed,
+                   const CraftLimits& craft) {
   Region keep;
   for (const Hinge& h : m.hinges)
     if (h.patches[0] == patch.id || h.patches[1] == patch.id) {
@@ -490,6 +520,8 @@ Region kept_anyway(const Mechanism& m, const Patch& patch, const std::vector<Str
       const Vec2 along = (s.line[1] - s.line[0]).normalized() * craft.min_strip_mm;
       join(keep, strip(s.line[0] - along, s.line[1] + along, craft.min_strip_mm));
     }
+  for (const Slider& slider : m.sliders)
+    if (slider.patch == patch.id) join(keep, slide_spine(slider, needed, craft));
   return keep;
 }
 
@@ -520,9 +552,11 @@ std::vector<Region> inside_both(const Mechanism& m, const Pattern* const pattern
 // the patch's side of those hinges' lines (paper past a hinge's line turns
 // the other way about it), as far as a knife can cut it. Nothing when it
 // would not gain `min_gain_mm2`. A slitted patch is left as it is: the
-// checks let a slide pass through its patch's paper near the slit.
+// checks let a slide pass through its patch's paper near the slit. So is
+// a slide: its slit is cut to its width.
 std::optional<Polygon2> grown_outline(const Mechanism& m, const Patch& patch, Region room, bool within_hinges,
                                       const RefineOptions& options) {
+  if (patch.role == PatchRole::Slide) return std::nullopt;
   if (std::any_of(m.slits.begin(), m.slits.end(), [&](const Slit& s) { return s.patch == patch.id; })) return std::nullopt;
   const std::optional<exact::Polygon> own = exact::from(patch.polygon);
   if (!own) return std::nullopt;
@@ -651,7 +685,7 @@ std::map<int, Polygon2> cut_patches(const Mechanism& m, const std::vector<Region
   std::map<int, Polygon2> cuts;
   for (size_t p = 0; p < n; ++p) {
     if (!croppable(m.patches[p])) continue;
-    must_keep[p] = kept_anyway(m, m.patches[p], hinges, options.craft);
+    must_keep[p] = kept_anyway(m, m.patches[p], hinges, needed[p], options.craft);
     wanted[p] = must_keep[p];
     wanted[p].join(needed[p]);
   }

@@ -58,7 +58,9 @@ long refined_redundant_cells(const Mechanism& m, const FlatLayout layouts[2], co
       bool needed = false;
       for (size_t q = 0; q < n && !needed; ++q) {
         if (boxes[q].isEmpty() || !boxes[q].contains(point) || !contains(layouts[state].polygons[q], point)) continue;
-        // Refinement leaves slide patches whole.
+        // A slide patch counts whole. Refinement keeps only its spine and the
+        // paper it shows, but counting it whole steers the search off slides
+        // that show paper outside the pictures, and that measured better.
         needed = m.patches[q].role == PatchRole::Slide;
         if (needed) break;
         const Vec3 p = to_other[q] * lift(point);
