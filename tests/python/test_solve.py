@@ -83,12 +83,12 @@ def test_alternatives_are_ranked_and_distinct(solved):
     design = load(solved[0])
     alternatives = design["alternatives"]
     assert 1 <= len(alternatives) <= 2
-    # The fast preset ranks its refined designs by what is seen of them:
-    # the shape context and the flip term as a reader meets it (the share of
-    # the pictures showing the other's print) with the refined IoU deficit.
+    # The fast preset ranks its refined designs by what is seen of them: the
+    # flip term as a reader meets it (the share of the pictures showing the
+    # other's print) with the refined IoU deficit, the worse state's twice.
     def seen(entry):
         e, iou = entry["energy"], entry["fidelity"]["iou"]
-        return 0.4 * (e["Ec"] + 4.0 * ((1 - iou[0]) + (1 - iou[1]))) + 0.6 * e["seen_flip"]
+        return 0.4 * 4.0 * ((1 - iou[0]) + (1 - iou[1]) + (1 - min(iou))) + 0.6 * e["seen_flip"]
     ranks = [seen(design)] + [seen(a) for a in alternatives]
     assert ranks == sorted(ranks)
     for a in alternatives:  # each carries its own refined outlines

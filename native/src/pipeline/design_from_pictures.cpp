@@ -47,7 +47,12 @@ Finished finish(const Solution& solution, const Design& common, const Pattern& s
   const EnergyTerms& e = solution.energy;
   const bool free = e.collision_free && e.valid;
   if (options.solve.preset == Preset::Fast) {
-    f.rank = seen_objective(e.seen_flip, design.fidelity->iou, final_energy_options(options.solve));
+    // A reader judges a pop-up by its weaker picture as well: the worse
+    // state counts twice.
+    const EnergyOptions energy = final_energy_options(options.solve);
+    const double* iou = design.fidelity->iou;
+    f.rank = seen_objective(e.seen_flip, iou, energy) +
+             energy.shape_weight * energy.seen_weight * (1.0 - std::min(iou[0], iou[1]));
   } else {
     f.rank = e.E;
   }
