@@ -2,6 +2,7 @@
 // design that breaks it, with a message naming the node and the rule.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 
 #include "popup/collision.h"
@@ -113,6 +114,24 @@ TEST(Validity, SlideMechanismRules) {
   expect_invalid("sm_on_vm", [](LinkageTree& t) { t.nodes[1].parameters[1] = t.nodes[1].parameters[0]; },
                  "within 1..89 degrees");
   expect_invalid("sm_on_vm", [](LinkageTree& t) { t.nodes[1].parameters[4] = 25.0; }, "does not stay through its slit");
+}
+
+TEST(Validity, ThePullTabIsAsWideAsAKnifeCuts) {
+  // vm_root's T4 is a wedge; starting h3 3 mm from the apex leaves a corner
+  // 1.3 mm from h4 there, far from where the tab joins T4 (halfway along h4).
+  LinkageTree tree = testing::example("vm_root").tree;
+  tree.nodes[0].parameters[9] = 3.0;
+  const Mechanism m = build_mechanism(tree);
+  const auto tab = std::find_if(m.patches.begin(), m.patches.end(), [](const Patch& p) { return p.role == PatchRole::Tab; });
+  ASSERT_NE(tab, m.patches.end());
+  double longest = 0.0;
+  for (size_t i = 0; i < tab->polygon.size(); ++i)
+    longest = std::max(longest, (tab->polygon[(i + 1) % tab->polygon.size()] - tab->polygon[i]).norm());
+  const double width = std::abs(signed_area(tab->polygon)) / longest;  // a rectangle's
+  EXPECT_GE(width, CraftLimits{}.min_strip_mm);
+  EXPECT_NEAR(width, PullTabOptions{}.throw_mm, 1e-6);
+  // pm_root's T4 6 mm wide leaves room for a tab of 2.7 mm only: refused.
+  expect_invalid("pm_root", [](LinkageTree& t) { t.nodes[0].parameters[2] = 6.0; }, "narrower than a knife cuts");
 }
 
 TEST(Validity, SlitIsAsLongAsTheSlidePatchNeeds) {

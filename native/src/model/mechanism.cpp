@@ -381,19 +381,44 @@ class Builder {
     const Hinge root_h4 = m_.hinges[parent_hinge_id(0, 4)];
     const Polygon2 t4 = m_.patches[node_patches_[0][3]].polygon;  // a copy: building the tab adds patches
     const double host_side = h4.signed_distance(centroid(t4)) > 0 ? 1.0 : -1.0;
-    // How far T4 reaches from h4, and how far the whole design does.
-    double t4_depth = 1e300, design_depth = 0.0;
-    for (const Vec2& v : t4)
-      if (std::abs(h4.signed_distance(v)) > 1e-9) t4_depth = std::min(t4_depth, host_side * h4.signed_distance(v));
-    for (const Patch& patch : m_.patches)
-      for (const Vec2& v : patch.polygon) design_depth = std::max(design_depth, host_side * h4.signed_distance(v));
     const PullTabOptions& o = tree_.pull_tab;
     if (o.throw_mm <= 0 || o.width_mm <= 0 || o.handle_mm < 0)
       fail(-1, "throw and width must be positive and handle at least 0");
-    const double a = std::min(o.throw_mm, 0.45 * t4_depth);
-    const double b = design_depth + o.handle_mm;
     const Vec2 mid = 0.5 * (root_h4.line[0] + root_h4.line[1]);
     const double half = std::min(0.5 * o.width_mm, 0.4 * (root_h4.line[1] - root_h4.line[0]).norm());
+    // How far T4 reaches from h4 where the tab joins it, and how far the
+    // whole design does. A PM's T4 lies between parallel lines: as far as
+    // its nearest far corner all along. A V-fold's is a wedge, a sliver
+    // near its apex, which does not matter where the tab is not: there it is
+    // measured at either end of the tab (T4 is convex, so least there).
+    auto t4_depth_at = [&](double position) {
+      const Vec2 from = h4.at(position), normal = host_side * h4.normal();
+      double depth = 0.0;
+      for (size_t i = 0; i < t4.size(); ++i) {
+        const Vec2 p = t4[i] - from, q = t4[(i + 1) % t4.size()] - from;
+        const double sp = cross(normal, p), sq = cross(normal, q);  // sides of the normal's line
+        if ((sp > 0 && sq > 0) || (sp < 0 && sq < 0)) continue;
+        const double f = sp == sq ? 1.0 : sp / (sp - sq);  // equal: both on the line
+        depth = std::max({depth, normal.dot(p + f * (q - p)), sp == 0 ? normal.dot(p) : 0.0});
+      }
+      return depth;
+    };
+    double t4_depth = 1e300;
+    if (root.type == NodeType::VM) {
+      t4_depth = std::min(t4_depth_at(h4.position(mid) - half), t4_depth_at(h4.position(mid) + half));
+    } else {
+      for (const Vec2& v : t4)
+        if (std::abs(h4.signed_distance(v)) > 1e-9) t4_depth = std::min(t4_depth, host_side * h4.signed_distance(v));
+    }
+    double design_depth = 0.0;
+    for (const Patch& patch : m_.patches)
+      for (const Vec2& v : patch.polygon) design_depth = std::max(design_depth, host_side * h4.signed_distance(v));
+    const double a = std::min(o.throw_mm, 0.45 * t4_depth);
+    if (a < CraftLimits{}.min_strip_mm)
+      fail(-1, "the root's T4 reaches only " + fmt(t4_depth) + " mm from h4 where the pull-tab joins it: the tab's "
+               "pieces would be " + fmt(a) + " mm wide, narrower than a knife cuts (" +
+               fmt(CraftLimits{}.min_strip_mm) + " mm); make T4 wider");
+    const double b = design_depth + o.handle_mm;
     // Positions along the tab's own hinge direction, which turns with its side.
     const double direction = host_side > 0 ? 1.0 : -1.0;
     const double centre = direction * h4.position(mid);
