@@ -386,11 +386,15 @@ class Builder {
       fail(-1, "throw and width must be positive and handle at least 0");
     const Vec2 mid = 0.5 * (root_h4.line[0] + root_h4.line[1]);
     const double half = std::min(0.5 * o.width_mm, 0.4 * (root_h4.line[1] - root_h4.line[0]).norm());
-    // How far T4 reaches from h4 where the tab joins it, and how far the
-    // whole design does. A PM's T4 lies between parallel lines: as far as
-    // its nearest far corner all along. A V-fold's is a wedge, a sliver
-    // near its apex, which does not matter where the tab is not: there it is
-    // measured at either end of the tab (T4 is convex, so least there).
+    // How far T4 reaches from h4: at its nearest far corner, which for a
+    // PM's T4 (between parallel lines) is so all along. A V-fold's T4 is a
+    // wedge, and a corner by its apex may leave less than a knife cuts where
+    // the tab is not: then T4 is measured at either end of the tab instead
+    // (T4 is convex, so least there). Tabs that were wide enough build as
+    // they always did, so their design files still read.
+    double t4_depth = 1e300;
+    for (const Vec2& v : t4)
+      if (std::abs(h4.signed_distance(v)) > 1e-9) t4_depth = std::min(t4_depth, host_side * h4.signed_distance(v));
     auto t4_depth_at = [&](double position) {
       const Vec2 from = h4.at(position), normal = host_side * h4.normal();
       double depth = 0.0;
@@ -403,21 +407,17 @@ class Builder {
       }
       return depth;
     };
-    double t4_depth = 1e300;
-    if (root.type == NodeType::VM) {
+    const double least_width = CraftLimits{}.min_strip_mm;
+    if (root.type == NodeType::VM && 0.45 * t4_depth < least_width)
       t4_depth = std::min(t4_depth_at(h4.position(mid) - half), t4_depth_at(h4.position(mid) + half));
-    } else {
-      for (const Vec2& v : t4)
-        if (std::abs(h4.signed_distance(v)) > 1e-9) t4_depth = std::min(t4_depth, host_side * h4.signed_distance(v));
-    }
     double design_depth = 0.0;
     for (const Patch& patch : m_.patches)
       for (const Vec2& v : patch.polygon) design_depth = std::max(design_depth, host_side * h4.signed_distance(v));
     const double a = std::min(o.throw_mm, 0.45 * t4_depth);
-    if (a < CraftLimits{}.min_strip_mm)
+    if (a < least_width)
       fail(-1, "the root's T4 reaches only " + fmt(t4_depth) + " mm from h4 where the pull-tab joins it: the tab's "
-               "pieces would be " + fmt(a) + " mm wide, narrower than a knife cuts (" +
-               fmt(CraftLimits{}.min_strip_mm) + " mm); make T4 wider");
+               "pieces would be " + fmt(a) + " mm wide, narrower than a knife cuts (" + fmt(least_width) +
+               " mm); make T4 wider");
     const double b = design_depth + o.handle_mm;
     // Positions along the tab's own hinge direction, which turns with its side.
     const double direction = host_side > 0 ? 1.0 : -1.0;
