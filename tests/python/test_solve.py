@@ -88,7 +88,7 @@ def test_alternatives_are_ranked_and_distinct(solved):
     # other's print) with the refined IoU deficit, the worse state's twice.
     def seen(entry):
         e, iou = entry["energy"], entry["fidelity"]["iou"]
-        return 0.4 * 4.0 * ((1 - iou[0]) + (1 - iou[1]) + (1 - min(iou))) + 0.6 * e["seen_flip"]
+        return 0.4 * 4.0 * (2 / 3) * ((1 - iou[0]) + (1 - iou[1]) + (1 - min(iou))) + 0.6 * e["seen_flip"]
     ranks = [seen(design)] + [seen(a) for a in alternatives]
     assert ranks == sorted(ranks)
     for a in alternatives:  # each carries its own refined outlines

@@ -48,11 +48,12 @@ Finished finish(const Solution& solution, const Design& common, const Pattern& s
   const bool free = e.collision_free && e.valid;
   if (options.solve.preset == Preset::Fast) {
     // A reader judges a pop-up by its weaker picture as well: the worse
-    // state counts twice.
+    // state's IoU counts twice, within the weight both have in
+    // seen_objective, so that the flip term weighs as much as there.
     const EnergyOptions energy = final_energy_options(options.solve);
     const double* iou = design.fidelity->iou;
-    f.rank = seen_objective(e.seen_flip, iou, energy) +
-             energy.shape_weight * energy.seen_weight * (1.0 - std::min(iou[0], iou[1]));
+    const double shortfall = (2.0 / 3.0) * ((1.0 - iou[0]) + (1.0 - iou[1]) + (1.0 - std::min(iou[0], iou[1])));
+    f.rank = energy.shape_weight * energy.seen_weight * shortfall + (1.0 - energy.shape_weight) * e.seen_flip;
   } else {
     f.rank = e.E;
   }
