@@ -559,6 +559,22 @@ double distance_to_paper(const Polygon2& polygon, const Vec2& q) {
   return best;
 }
 
+// A solved fixture as the search left it, before refinement, and its pictures.
+struct Unrefined {
+  Design design;
+  Pattern source, target;
+};
+
+Unrefined unrefined(const std::string& from, const std::string& to) {
+  Unrefined u{read_design(fixture_path("solved_" + from + "_" + to), Derived::Recompute), {}, {}};
+  u.design.outlines.clear();
+  simulate(u.design);
+  u.source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + from + ".png");
+  u.target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + to + ".png");
+  place_on_page(u.source, u.target);
+  return u;
+}
+
 TEST(Refinement, AShortenedHingeLeavesNoNotchBetweenItsPatches) {
   // Solved designs, unrefined. Past the stretch a hinge keeps, the paper of
   // its two patches must leave the hinge's line at least a notch's width
@@ -567,12 +583,7 @@ TEST(Refinement, AShortenedHingeLeavesNoNotchBetweenItsPatches) {
   int shortened = 0;
   for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
            {"balloon", "rocket"}, {"car", "robot"}, {"egg", "chick"}, {"heart", "rose"}, {"disk", "triangle"}}) {
-    Design design = read_design(fixture_path("solved_" + from + "_" + to), Derived::Recompute);
-    design.outlines.clear();
-    simulate(design);
-    Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + from + ".png");
-    Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + to + ".png");
-    place_on_page(source, target);
+    auto [design, source, target] = unrefined(from, to);
     const Mechanism whole = design.mechanism;
     refine(design, source, target, options);
     const Mechanism& m = design.mechanism;
@@ -658,12 +669,7 @@ TEST(Refinement, ASlideIsCutToWhatItShowsAndStaysThroughItsSlit) {
   int cut = 0, slides = 0;
   for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
            {"car", "robot"}, {"egg", "chick"}, {"disk", "triangle"}, {"square", "disk"}, {"square", "triangle"}}) {
-    Design design = read_design(fixture_path("solved_" + from + "_" + to), Derived::Recompute);
-    design.outlines.clear();
-    simulate(design);
-    Pattern source = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + from + ".png");
-    Pattern target = load_pattern(std::string(POPUP_SOURCE_DIR) + "/blend_samples/pictures/" + to + ".png");
-    place_on_page(source, target);
+    auto [design, source, target] = unrefined(from, to);
     const Mechanism whole = design.mechanism;
     refine(design, source, target, RefineOptions{});
     ASSERT_TRUE(check_design(design).ok()) << from;
