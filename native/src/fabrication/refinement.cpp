@@ -348,23 +348,21 @@ std::optional<Polygon2> refined_outline(const Patch& patch, const Region& wanted
   for (size_t i = 1; i < pieces.size(); ++i) {
     const auto [from, to] = closest_points(pieces[i], joined);
     join(outline, pieces[i]);
-    // Along the shortest line, 6 mm wide where that lies within the patch:
-    // over a knife's width where it meets a piece at a slant (5 mm left
-    // necks of 3.7 mm there), and it outlasts the tidying below. Else a
-    // knife's width on either side of the line, so that a bridge along the
-    // patch's edge keeps that width within it.
+    // Along the shortest line, one and a half knife's widths wide (6 mm)
+    // where that lies within the patch: a knife's width (5 mm) left necks of
+    // 3.7 mm where a bridge met a piece at a slant. Else a knife's width on
+    // either side of the line, so that a bridge along the patch's edge keeps
+    // that width within it.
     if ((to - from).norm() > 1e-9) {
       const Vec2 along = (to - from).normalized();  // reaching into both pieces
-      for (const double half_width : {knife_radius(options.craft.min_strip_mm) + 0.85, options.craft.min_strip_mm}) {
-        Region bridge;
-        join(bridge, strip(from - half_width * along, to + half_width * along, half_width));
-        Region within = bridge;
-        within.intersection(*whole);
-        if (exact::area(bridge) - exact::area(within) < 0.01 || half_width == options.craft.min_strip_mm) {
-          outline.join(bridge);
-          break;
-        }
-      }
+      const auto bridge = [&](double half_width) {
+        Region b;
+        join(b, strip(from - half_width * along, to + half_width * along, half_width));
+        return b;
+      };
+      Region narrow = bridge(0.75 * options.craft.min_strip_mm), within = narrow;
+      within.intersection(*whole);
+      outline.join(exact::area(narrow) - exact::area(within) < 0.01 ? narrow : bridge(options.craft.min_strip_mm));
     }
     outline.intersection(*whole);
     std::list<exact::PolygonWithHoles> parts;
