@@ -58,7 +58,10 @@ struct FastGrowthOptions {
   int settle_generations = 12;
   double settle_step = 0.05;
   // Every way of growing the tree by one node is screened on this many
-  // placements of the new node.
+  // placements of the new node. Forty for a new PM or VM, not counted
+  // against the growth budget, put a child mechanism into six of the nine
+  // bench pairs' designs (two before) but did not show the pictures better:
+  // mean IoU 0.890 / 0.904 / 0.890 against 0.895 / 0.898 / 0.898, seeds 1-3.
   int screen_samples = 10;
   // Of an EP's placements this many are aimed, the rest random: at the
   // picture no paper shows yet, each at its own price for paper that would
@@ -91,7 +94,8 @@ struct FastGrowthOptions {
   double joint_step = 0.03;
   // A node must pay for itself (paper to cut and glue, and search time): it
   // must save at least the larger of these, the second a share of the
-  // energy of the tree without it.
+  // energy of the tree without it. A share of 0.003 grew the trees further
+  // and did worse: mean IoU 0.890 / 0.896 on seeds 1-2 against 0.895 / 0.898.
   double min_gain = 1e-3;
   double min_relative_gain = 0.01;
   // Each reported tree's last polish: every gene, small steps. Before the
