@@ -349,10 +349,10 @@ std::optional<Polygon2> refined_outline(const Patch& patch, const Region& wanted
     const auto [from, to] = closest_points(pieces[i], joined);
     join(outline, pieces[i]);
     // Along the shortest line, one and a half knife's widths wide (6 mm)
-    // where that lies within the patch: a knife's width (5 mm) left necks of
-    // 3.7 mm where a bridge met a piece at a slant. Else a knife's width on
-    // either side of the line, so that a bridge along the patch's edge keeps
-    // that width within it.
+    // where that lies within the patch: 5 mm left necks of 3.7 mm where a
+    // bridge met a piece at a slant. Else a knife's width on either side of
+    // the line, so that a bridge along the patch's edge keeps that width
+    // within it.
     if ((to - from).norm() > 1e-9) {
       const Vec2 along = (to - from).normalized();  // reaching into both pieces
       const auto bridge = [&](double half_width) {
