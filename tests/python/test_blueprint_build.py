@@ -119,6 +119,16 @@ def read_pgm(path):
     return np.frombuffer(pixels[:int(width) * int(height)], dtype=np.uint8).reshape(int(height), int(width))
 
 
+def longest_run(line):
+    """(length, start) of the longest stretch of True in a 1-D bool array."""
+    padded = np.concatenate(([False], line, [False])).astype(np.int8)
+    starts, ends = np.flatnonzero(np.diff(padded) == 1), np.flatnonzero(np.diff(padded) == -1)
+    if not len(starts):
+        return 0, 0
+    k = int(np.argmax(ends - starts))
+    return int(ends[k] - starts[k]), int(starts[k])
+
+
 def test_the_book_page_diagram_shows_what_goes_onto_the_page_with_the_ground(laid_out, tmp_path):
     """On the printed assembly page, read back as pixels: where paper glued
     under the ground reaches past it, the diagram shows that paper (pale),
@@ -136,13 +146,23 @@ def test_the_book_page_diagram_shows_what_goes_onto_the_page_with_the_ground(lai
     subprocess.run(["pdftoppm", "-gray", "-r", "300", "-f", str(sheets + 1), "-l", str(sheets + 1), str(pdf),
                     str(tmp_path / "assembly")], check=True)
     page = read_pgm(next(tmp_path.glob("assembly*.pgm")))
-    # The book page's outline: the longest black rows in the sheet's upper half.
+    # The book page's outline: the longest black lines in the sheet's upper
+    # half, each way. The pull-tab's handle may lie across one edge and
+    # break its line, so the page's corners come from the edges met whole.
     dark = page[:page.shape[0] // 2] < 80
-    runs = [max((len(r) for r in "".join("1" if d else "0" for d in row).split("0")), default=0) for row in dark]
-    edge_rows = [y for y, n in enumerate(runs) if n >= 0.95 * max(runs)]
-    top, bottom = edge_rows[0], edge_rows[-1]
-    columns = np.flatnonzero(dark[top])
-    left, right = columns.min(), columns.max()
+    rows, columns = [longest_run(line) for line in dark], [longest_run(line) for line in dark.T]
+    widest = max(n for n, _ in rows)
+    tallest = max(n for n, _ in columns)
+    horizontal = [(y, start) for y, (n, start) in enumerate(rows) if n >= 0.95 * widest]
+    vertical = [(x, start) for x, (n, start) in enumerate(columns) if n >= 0.95 * tallest]
+    if vertical[-1][0] - vertical[0][0] > horizontal[-1][0] - horizontal[0][0]:  # both sides whole
+        left, right = vertical[0][0], vertical[-1][0]
+        top = vertical[0][1]
+        bottom = top + tallest - 1
+    else:  # the top and bottom whole
+        top, bottom = horizontal[0][0], horizontal[-1][0]
+        left = horizontal[0][1]
+        right = left + widest - 1
     px_per_mm = (right - left) / design["page"]["width"]
     assert abs((bottom - top) / px_per_mm - design["page"]["height"]) < 1.0
 
