@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "popup/blueprint_writer.h"
@@ -185,6 +186,22 @@ int simulate_command(int argc, char** argv) {
 
 const char* verdict(bool ok) { return ok ? "ok" : "FAIL"; }
 
+// Where solve moved a picture from the page's centre (where it puts each
+// picture), as a line; where it stayed, a line only if `say_centred`.
+std::string placement_note(const Eigen::Vector4d& bounds, const std::string& subject, bool say_centred) {
+  const popup::Vec2 shift(0.5 * (bounds[0] + bounds[2]), 0.5 * (bounds[1] + bounds[3]));
+  std::ostringstream line;
+  const char* sep = "";
+  for (const auto& [along, positive, negative] :
+       {std::tuple{shift.x(), "right", "left"}, std::tuple{shift.y(), "up", "down"}})
+    if (std::abs(along) >= 0.05) {
+      line << sep << std::round(std::abs(along) * 10) / 10 << " mm " << (along > 0 ? positive : negative);
+      sep = ", ";
+    }
+  if (line.str().empty()) return say_centred ? subject + " stays at the page's centre\n" : "";
+  return subject + " moved " + line.str() + " from the page's centre, where the pop-up shows it better\n";
+}
+
 // What a reader sees of each flat state, as solve and check print it.
 void print_fidelity(const popup::Fidelity& f) {
   for (int s = 0; s < 2; ++s)
@@ -352,6 +369,7 @@ int solve_command(int argc, char** argv) {
   options.device = popup::device_from_string(choice("device"));
   options.alternatives = static_cast<int>(number("alternatives"));
   options.time_limit_s = number("time_limit");
+  options.target_shift_mm = number("target_shift");
   options.ground_collision = toggle("ground_collision");
   request.refine = toggle("refine");
   request.page.width_mm = popup::option_spec("page_width").default_value;
@@ -395,6 +413,7 @@ int solve_command(int argc, char** argv) {
     for (const popup::KeptWhole& k : r.kept_whole) std::printf("  patch %d kept whole: %s\n", k.patch, k.why.c_str());
   }
   if (design.fidelity) print_fidelity(*design.fidelity);
+  std::cout << placement_note(design.target->bounds, "the target picture", false);
   // Each a design of its own (another growth), kept in the file; the add-on's
   // Ranked Designs panel builds any of them.
   for (size_t k = 0; k < design.alternatives.size(); ++k) {
@@ -402,6 +421,7 @@ int solve_command(int argc, char** argv) {
     std::printf("ranked design %zu: ", k + 2);
     if (a.fidelity) std::printf("IoU %.3f / %.3f, ", a.fidelity->iou[0], a.fidelity->iou[1]);
     std::printf("%s, %s\n", a.energy.collision_free ? "collision-free" : "COLLIDING", a.configuration.c_str());
+    if (a.target_bounds) std::cout << placement_note(*a.target_bounds, "  its target picture", true);
   }
   if (!e.collision_free) {
     std::fprintf(stderr, "popup-book: no collision-free design found; the best attempt, written, collides\n");

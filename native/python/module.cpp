@@ -112,7 +112,7 @@ py::dict load_pattern(const std::string& path) {
 std::string solve(const std::string& source_path, const std::string& target_path, const std::string& preset,
                   std::uint64_t seed, int max_mechanisms, int max_extended, bool ground_collision, double page_width,
                   double page_height, int threads, double time_limit, int alternatives, bool refine,
-                  py::object progress, const std::string& device) {
+                  py::object progress, const std::string& device, double target_shift) {
   popup::DesignOptions request;
   popup::SolveOptions& options = request.solve;
   options.preset = popup::preset_from_string(preset);
@@ -123,6 +123,7 @@ std::string solve(const std::string& source_path, const std::string& target_path
   options.threads = threads;
   options.time_limit_s = time_limit;
   options.alternatives = alternatives;
+  options.target_shift_mm = target_shift;
   request.page.width_mm = page_width;
   request.page.height_mm = page_height;
   request.refine = refine;
@@ -262,6 +263,7 @@ PYBIND11_MODULE(_popup_native, m) {
         py::arg("alternatives") = solve_default<int>("alternatives"),
         py::arg("refine") = solve_default<double>("refine") != 0, py::arg("progress") = py::none(),
         py::arg("device") = popup::option_spec("device").default_choice,
+        py::arg("target_shift") = solve_default<double>("target_shift"),
         "Designs a pop-up from two pictures; returns the design JSON text (best first, alternatives inside).");
   py::class_<popup::Design>(m, "Design",
                             "A design read and checked once (its mechanism rebuilt from the linkage tree), for "

@@ -320,6 +320,26 @@ TEST(DesignFile, StoredDesignsWriteBackTheirAlternativesTexturesAndRefinement) {
   EXPECT_GT(refined, 0);
 }
 
+// An alternative whose target picture the search placed elsewhere keeps its
+// bounds; one without takes the design's (designs from before the shift).
+TEST(DesignFile, AnAlternativeKeepsWhereItsTargetPictureLies) {
+  const std::string path = std::string(POPUP_SOURCE_DIR) + "/blend_samples/car_to_robot/design.json";
+  std::ifstream in(path);
+  json raw = json::parse(in);
+  ASSERT_GE(raw["alternatives"].size(), 2u);
+  raw["alternatives"][0].erase("target_bounds");
+  std::vector<double> moved = raw["patterns"]["target"]["bounds"].get<std::vector<double>>();
+  moved[0] += 6, moved[2] += 6;
+  raw["alternatives"][1]["target_bounds"] = moved;
+  const Design design = design_from_json(raw);
+  EXPECT_FALSE(design.alternatives[0].target_bounds);
+  ASSERT_TRUE(design.alternatives[1].target_bounds);
+  EXPECT_DOUBLE_EQ((*design.alternatives[1].target_bounds)[2], moved[2]);
+  const json written = to_json(design);
+  EXPECT_FALSE(written["alternatives"][0].contains("target_bounds"));
+  EXPECT_EQ(written["alternatives"][1]["target_bounds"].get<std::vector<double>>(), moved);
+}
+
 TEST(DesignFile, BadAlternativesTexturesAndRefinementAreRefusedWithTheirPlace) {
   const std::string path = std::string(POPUP_SOURCE_DIR) + "/blend_samples/car_to_robot/design.json";
   std::ifstream in(path);
@@ -332,6 +352,14 @@ TEST(DesignFile, BadAlternativesTexturesAndRefinementAreRefusedWithTheirPlace) {
   bad = raw;
   bad["alternatives"][0]["linkage_tree"]["nodes"] = 3;
   EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("alternatives[0].linkage_tree.nodes"),
+            std::string::npos);
+  bad = raw;
+  bad["alternatives"][0]["target_bounds"] = {10, 0, -10, 5};
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); })
+                .find("alternatives[0].target_bounds: needs xmin < xmax and ymin < ymax"),
+            std::string::npos);
+  bad["alternatives"][0]["target_bounds"] = {10, 0, 20};
+  EXPECT_NE(testing::error_message([&] { design_from_json(bad); }).find("alternatives[0].target_bounds: expected [xmin"),
             std::string::npos);
   bad = raw;
   bad["refinement"]["cropped_patches"] = {999};

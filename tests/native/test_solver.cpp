@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <functional>
+#include <memory>
 
 #include "popup/error.h"
 #include "popup/solver.h"
@@ -94,6 +96,32 @@ TEST(Solver, OptionsAreValidated) {
   EXPECT_EQ(preset_from_string("paper"), Preset::Paper);
 }
 
+// The fast preset's growths take the placements in turn: the target picture
+// where it was given, then moved the shift either way along each axis, then
+// along three diagonals; the paper preset and a shift of 0 keep it in place.
+TEST(Solver, TheTargetPictureIsShiftedAlongEachAxisThenAcross) {
+  SolveOptions o;
+  o.target_shift_mm = 4.0;
+  const std::vector<Vec2> shifts = target_shifts(o);
+  ASSERT_EQ(shifts.size(), 8u);
+  EXPECT_EQ(shifts[0], Vec2::Zero());
+  for (size_t i = 0; i < shifts.size(); ++i) {
+    for (int k = 0; k < 2; ++k) EXPECT_TRUE(shifts[i][k] == 0.0 || std::abs(shifts[i][k]) == 4.0) << shifts[i];
+    EXPECT_EQ(i >= 1 && i <= 4, (shifts[i].array() != 0.0).count() == 1) << i;  // along an axis
+    for (size_t j = 0; j < i; ++j) EXPECT_NE(shifts[i], shifts[j]);
+  }
+  o.fast.restarts = 3;
+  EXPECT_EQ(target_shifts(o), std::vector<Vec2>(shifts.begin(), shifts.begin() + 3));
+  o.target_shift_mm = 0.0;
+  EXPECT_EQ(target_shifts(o), std::vector<Vec2>{Vec2::Zero()});
+  o.target_shift_mm = 4.0;
+  o.preset = Preset::Paper;
+  EXPECT_EQ(target_shifts(o), std::vector<Vec2>{Vec2::Zero()});
+  o = SolveOptions{};
+  o.target_shift_mm = 10.5;
+  expect_rejected(o, "Target Shift (mm) must be from 0 to 10");
+}
+
 TEST(Solver, SameSeedSameDesignWhateverTheThreads) {
   SolveOptions one = quick();
   SolveOptions two = quick();
@@ -132,11 +160,16 @@ TEST(Solver, ReportsRankedCollisionFreeDesignsWithTheirRealEnergy) {
       EXPECT_LE(r.solutions[i - 1].energy.objective, s.energy.objective);
       EXPECT_NE(r.solutions[i - 1].tree.encode(), s.tree.encode());
     }
-    // The energy reported is the design's own, recomputed from scratch.
+    // The energy reported is the design's own, recomputed from scratch
+    // with the target picture where the design's placement put it.
+    const std::vector<Vec2> shifts = target_shifts(o);
+    EXPECT_TRUE(std::find(shifts.begin(), shifts.end(), s.target_shift_mm) != shifts.end()) << s.target_shift_mm;
+    Pattern target = pictures().triangle;
+    target.placement.origin_mm += s.target_shift_mm;
     EnergyOptions e;
     e.raster_mm = o.final_raster_mm;
     e.collision.max_step_mm = o.final_collision_step_mm;
-    const EnergyTerms again = EnergyModel(pictures().disk, pictures().triangle, e).evaluate(build_mechanism(s.tree));
+    const EnergyTerms again = EnergyModel(pictures().disk, target, e).evaluate(build_mechanism(s.tree));
     EXPECT_NEAR(again.E, s.energy.E, 1e-12);
   }
 }
@@ -146,8 +179,11 @@ TEST(Solver, RestartsGrowTreesOfTheirOwnOnBudgetsOfTheirOwn) {
   once.fast.restarts = 1;
   SolveOptions twice = quick();
   twice.fast.restarts = 2;
-  // On seed 1 both growths happen to take the same path through this small space.
+  // On seed 1 both growths happen to take the same path through this small
+  // space; with the target kept in place, trees met on the second growth's
+  // placement count only where they are new.
   once.seed = twice.seed = 2;
+  once.target_shift_mm = twice.target_shift_mm = 0.0;
   const SolveResult a = solve(pictures().disk, pictures().triangle, once);
   std::vector<double> fractions;
   const SolveResult b = solve(pictures().disk, pictures().triangle, twice, [&](const Progress& p) {
@@ -168,20 +204,27 @@ TEST(Solver, RestartsGrowTreesOfTheirOwnOnBudgetsOfTheirOwn) {
   EXPECT_LE(*std::max_element(fractions.begin(), fractions.end()), 1.0);
 }
 
-// The fast preset's strategy on its own, as solve runs it, so that a test
-// can look at what it puts forward.
+// The fast preset's strategy on its own, as solve runs it (an energy model
+// per placement of the target picture), so that a test can look at what it
+// puts forward.
 struct FastSearch {
   SolveOptions options;
-  EnergyModel model;
+  std::vector<std::unique_ptr<EnergyModel>> models;
   SearchSpace space;
   explicit FastSearch(const SolveOptions& o)
-      : options(o),
-        model(pictures().disk, pictures().triangle, search_energy_options(o)),
-        space(search_space(pictures().disk, pictures().triangle, o)) {}
+      : options(o), space(search_space(pictures().disk, pictures().triangle, o)) {
+    for (const Vec2& shift : target_shifts(o)) {
+      Pattern target = pictures().triangle;
+      target.placement.origin_mm += shift;
+      models.push_back(std::make_unique<EnergyModel>(pictures().disk, target, search_energy_options(o)));
+    }
+  }
   Evaluator evaluator(const ProgressCallback& progress = {}) const {
     EvaluatorOptions e;
     e.build.constraint_samples = options.search_constraint_samples;
-    return Evaluator(model, space, e, progress, std::chrono::steady_clock::now());
+    std::vector<const EnergyModel*> placed;
+    for (const auto& m : models) placed.push_back(m.get());
+    return Evaluator(placed, space, e, progress, std::chrono::steady_clock::now());
   }
   void run(Evaluator& evaluator) const {
     FastGrowth(evaluator, options.fast, options.max_mechanisms, options.max_extended, options.alternatives,
@@ -205,6 +248,11 @@ TEST(Solver, TheDesignsReportedAreTheGrowthsTreesBestFirst) {
   const std::vector<Candidate>& grown = evaluator.finalists();
   ASSERT_EQ(grown.size(), 4u);
   for (size_t i = 1; i < grown.size(); ++i) EXPECT_FALSE(grown[i].score < grown[i - 1].score);
+  // Each growth scored on a placement of the target picture of its own.
+  std::vector<int> placements;
+  for (const Candidate& c : grown) placements.push_back(c.configuration.placement);
+  std::sort(placements.begin(), placements.end());
+  EXPECT_EQ(placements, (std::vector<int>{0, 1, 2, 3}));
   // Each finalist is its growth's own, not one tree's neighbours: no two share a root.
   for (size_t i = 0; i < grown.size(); ++i)
     for (size_t j = 0; j < i; ++j) {
@@ -282,6 +330,7 @@ TEST(Solver, PaperPresetRunsThePublishedGeneticAlgorithm) {
   EXPECT_GE(r.stats.configurations, 2);
   ASSERT_FALSE(r.solutions.empty());
   EXPECT_TRUE(r.solutions.front().energy.collision_free);
+  for (const Solution& s : r.solutions) EXPECT_EQ(s.target_shift_mm, Vec2::Zero());  // the published search's pictures stay put
   // Deterministic too (the good-vertex freezing included), whatever the threads.
   o.threads = o.threads == 1 ? 2 : 1;
   const SolveResult again = solve(pictures().disk, pictures().triangle, o);

@@ -32,7 +32,7 @@ def test_solve_writes_a_checked_design(solved, cli):
     for name in ("source", "target"):
         bounds = design["patterns"][name]["bounds"]
         assert bounds[0] < bounds[2] and bounds[1] < bounds[3]
-        assert pytest.approx(bounds[0]) == -bounds[2]  # centred on the page
+        assert bounds[2] - bounds[0] == pytest.approx(190)  # as large as the page's margins allow
     assert design["patterns"]["source"]["path"].endswith("disk.png")
     assert len(design["motion"]["t"]) >= 64
     types = [n["type"] for n in design["linkage_tree"]["nodes"]]
@@ -52,8 +52,9 @@ def test_solve_refines_by_default_and_the_refined_design_checks(solved, cli, tmp
     # A patch's outline changes where it was cut or grew (into paper inside both pictures).
     assert cropped and sorted(o["patch"] for o in design["outlines"]) == sorted(set(cropped) | set(refinement["grown_patches"]))
     roles = {p["id"]: p["role"] for p in design["patches"]}
-    # The ground is cut too (it is printed); the pull-tab and slides never.
-    assert all(roles[i] not in ("tab", "slide") for i in cropped)
+    # The ground is cut too (it is printed), a slide down to its spine
+    # (refinement.h); the pull-tab never.
+    assert all(roles[i] != "tab" for i in cropped)
     for kept in refinement["kept_whole"]:
         assert kept["patch"] not in cropped and f"patch {kept['patch']}" in kept["why"]
     for state in (0, 1):
@@ -131,6 +132,41 @@ def test_check_prints_the_fidelity_of_the_design_as_it_is(solved, cli, tmp_path)
     assert checked.returncode == 0 and "fidelity: unknown" in checked.stdout
 
 
+def picture_centre(bounds):
+    return (bounds[0] + bounds[2]) / 2, (bounds[1] + bounds[3]) / 2
+
+
+def test_the_target_picture_moves_no_further_than_asked_and_solve_says_where(solved, cli, tmp_path):
+    """The growths each place the target picture at the page's centre or
+    the shift away along an axis or a diagonal; every ranked design says
+    where its picture went, and the source picture never moves."""
+    design, shift = load(solved[0]), 6.0  # the default
+    assert design["options"]["target_shift"] == shift
+    assert picture_centre(design["patterns"]["source"]["bounds"]) == (0, 0)
+    target = design["patterns"]["target"]["bounds"]
+    centres = [picture_centre(target)] + [picture_centre(a.get("target_bounds", target))
+                                          for a in design["alternatives"]]
+    for x, y in centres:
+        assert x in (-shift, 0, shift) and y in (-shift, 0, shift), (x, y)
+    # The picture keeps its size wherever it lies.
+    for a in design["alternatives"]:
+        bounds = a.get("target_bounds", target)
+        assert bounds[2] - bounds[0] == pytest.approx(target[2] - target[0])
+        assert bounds[3] - bounds[1] == pytest.approx(target[3] - target[1])
+    said = solved[1].stdout
+    assert ("the target picture moved" in said) == (centres[0] != (0, 0)), said
+    # An alternative's line where its picture lies elsewhere than the design's.
+    assert said.count("its target picture") == sum(c != centres[0] for c in centres[1:])
+
+    kept = tmp_path / "kept.json"
+    done = run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", kept, *QUICK,
+                   "--target-shift", "0")
+    assert done.returncode == 0 and "moved" not in done.stdout
+    kept_design = load(kept)
+    assert picture_centre(kept_design["patterns"]["target"]["bounds"]) == (0, 0)
+    assert not any("target_bounds" in a for a in kept_design["alternatives"])
+
+
 def test_same_seed_same_design(solved, cli, tmp_path):
     again = tmp_path / "again.json"
     assert run_cli(cli, "solve", PICTURES / "disk.png", PICTURES / "triangle.png", "-o", again, *QUICK,
@@ -149,6 +185,7 @@ def test_same_seed_same_design(solved, cli, tmp_path):
     (["--alternatives", "0"], "--alternatives"),
     (["--threads", "257"], "--threads takes a whole number from 0 to 256, not '257'"),
     (["--time-limit", "-1"], "--time-limit takes a number from 0 to 1000000 s"),
+    (["--target-shift", "11"], "--target-shift takes a number from 0 to 10 mm"),
     (["--page-size", "210"], "--page-size takes WxH"),
     (["--page-size", "axb"], "--page-size takes a number from 50 to 1000 mm"),
     (["--seed", "-1"], "--seed"),

@@ -77,6 +77,7 @@ struct SearchRequest {
   int alternatives = 0;
   double time_limit_s = 0.0;  // 0: none
   bool refine = true;
+  std::optional<double> target_shift_mm;  // none in older designs, whose pictures stayed in place
 };
 
 // What a design was made with ("options"): a hand-built design says only
@@ -107,6 +108,9 @@ struct Alternative {
   LinkageTree tree;
   Outlines outlines;  // its refined patches
   std::optional<Fidelity> fidelity;
+  // Its target picture's bounds on the page, where the search placed it
+  // elsewhere than the design's; none: the design's.
+  std::optional<Eigen::Vector4d> target_bounds;
 };
 
 // One face's texture ("textures"), written by `popup-book paint`.

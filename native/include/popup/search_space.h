@@ -31,14 +31,19 @@ struct NodeSpec {
 
 struct Configuration {
   std::vector<NodeSpec> nodes;
+  // Which of the search's placements of the target picture the tree is
+  // scored on (solver.h, target_shifts); 0 is where place_on_page put it.
+  int placement = 0;
 
   int gene_count() const;
   int mechanism_count() const;  // PM, VM and SM nodes
   int extended_count() const;
   // First gene of each node.
   std::vector<int> gene_offsets() const;
-  // A short readable form, also a canonical key: "PM | PM@0h1inner | EP@0T3x6".
+  // A short readable form of the tree: "PM | PM@0h1inner | EP@0T3x6".
   std::string describe() const;
+  // A canonical key: the tree's form and, but for the first, its placement.
+  std::string key() const;
 };
 
 int gene_count(const NodeSpec& spec);

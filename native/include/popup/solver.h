@@ -158,6 +158,18 @@ struct SolveOptions {
   double final_collision_step_mm = 0.1;
   PaperGaOptions ga;
   FastGrowthOptions fast;
+  // How far the fast preset may move the target picture from where
+  // place_on_page put it, along each axis, so that the mechanism shows it
+  // better: each growth is scored on one of target_shifts' placements, in
+  // turn, and the design says where its picture went. 0 keeps it in place,
+  // as the paper preset always does. On the nine bench pairs over seeds
+  // 1-6, 6 mm against 0: mean IoU 0.898 against 0.895, the tenth
+  // percentile state 0.791 against 0.773 and the worst 0.733 against 0.687
+  // (penguin->bear's and heart->rose's weaker states gain 0.03, the
+  // symmetric disk->triangle and square->triangle lose as much), 27 states
+  // under 0.85 against 23. Half the growths centred did no better (0.898,
+  // the tenth percentile 0.782).
+  double target_shift_mm = 6.0;
   // How much the refined silhouette's IoU deficit weighs against the flip
   // term in the fast preset's objective (energy.h, Objective::Seen).
   // Measured on the nine bench pairs while the objective still had a shape
@@ -178,6 +190,7 @@ struct Solution {
   std::vector<double> genes;
   LinkageTree tree;
   EnergyTerms energy;
+  Vec2 target_shift_mm = Vec2::Zero();  // where the design's target picture lies, from where it was given
 };
 
 struct SolveStats {
@@ -211,6 +224,11 @@ EnergyOptions search_energy_options(const SolveOptions& options);
 // The energy the reported designs are scored with (fine raster and collision sampling).
 EnergyOptions final_energy_options(const SolveOptions& options);
 SearchSpace search_space(const Pattern& source, const Pattern& target, const SolveOptions& options);
+// The placements of the target picture the search scores its designs on,
+// as shifts from where it was given: no shift first, then the shift along
+// each axis either way and three diagonals, as many as there are growths.
+// No shift alone for the paper preset or a shift of 0.
+std::vector<Vec2> target_shifts(const SolveOptions& options);
 
 SolveResult solve(const Pattern& source, const Pattern& target, const SolveOptions& options,
                   const ProgressCallback& progress = {});

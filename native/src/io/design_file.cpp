@@ -318,6 +318,7 @@ json made_with_to_json(const MadeWith& made) {
               {"alternatives", s.alternatives},
               {"time_limit", s.time_limit_s},
               {"refine", s.refine}});
+    if (s.target_shift_mm) j["target_shift"] = *s.target_shift_mm;
   }
   return j;
 }
@@ -343,6 +344,8 @@ MadeWith read_made_with(const Reader& r, const json& j) {
   s.alternatives = r.integer(r.member(j, "options", "alternatives"), "options.alternatives", 0, 1000);
   s.time_limit_s = r.number(r.member(j, "options", "time_limit"), "options.time_limit");
   s.refine = read_flag(r, r.member(j, "options", "refine"), "options.refine");
+  if (j.contains("target_shift"))
+    s.target_shift_mm = r.number(j["target_shift"], "options.target_shift", 0, 1000, " mm");
   made.search = s;
   return made;
 }
@@ -425,12 +428,24 @@ Fidelity read_fidelity(const Reader& r, const json& j, const std::string& where)
   }
 }
 
+json bounds_to_json(const Eigen::Vector4d& b) { return {b[0], b[1], b[2], b[3]}; }
+
+Eigen::Vector4d read_bounds(const Reader& r, const json& j, const std::string& where) {
+  const json& b = r.array(j, where);
+  if (b.size() != 4) r.fail(where, "expected [xmin, ymin, xmax, ymax]");
+  Eigen::Vector4d bounds;
+  for (int k = 0; k < 4; ++k) bounds[k] = r.coordinate(b[k], at(where, static_cast<size_t>(k)));
+  if (bounds[0] >= bounds[2] || bounds[1] >= bounds[3]) r.fail(where, "needs xmin < xmax and ymin < ymax");
+  return bounds;
+}
+
 json alternative_to_json(const Alternative& a) {
   json j = {{"energy", energy_to_json(a.energy)},
             {"configuration", a.configuration},
             {"linkage_tree", tree_to_json(a.tree)}};
   if (a.fidelity) j["fidelity"] = to_json(*a.fidelity);
   if (!a.outlines.empty()) j["outlines"] = outlines_to_json(a.outlines);
+  if (a.target_bounds) j["target_bounds"] = bounds_to_json(*a.target_bounds);
   return j;
 }
 
@@ -443,6 +458,7 @@ Alternative read_alternative(const Reader& r, const json& j, const std::string& 
   a.tree = read_tree(r, r.member(j, where, "linkage_tree"), where + ".linkage_tree");
   if (j.contains("outlines")) a.outlines = read_outlines(r, j["outlines"], where + ".outlines", kMaxPatches);
   if (j.contains("fidelity")) a.fidelity = read_fidelity(r, j["fidelity"], where + ".fidelity");
+  if (j.contains("target_bounds")) a.target_bounds = read_bounds(r, j["target_bounds"], where + ".target_bounds");
   return a;
 }
 
@@ -555,7 +571,7 @@ json to_json(const Design& d) {
   j["page"] = {{"width", d.page_width_mm}, {"height", d.page_height_mm}};
   json patterns = json::object();
   for (const auto& [name, ref] : {std::pair{"source", &d.source}, std::pair{"target", &d.target}})
-    if (*ref) patterns[name] = {{"path", (*ref)->path}, {"bounds", {(*ref)->bounds[0], (*ref)->bounds[1], (*ref)->bounds[2], (*ref)->bounds[3]}}};
+    if (*ref) patterns[name] = {{"path", (*ref)->path}, {"bounds", bounds_to_json((*ref)->bounds)}};
   j["patterns"] = patterns;
   j["options"] = made_with_to_json(d.options);
   j["linkage_tree"] = tree_to_json(d.tree);
@@ -637,10 +653,7 @@ Design design_from_json(const json& j, const std::string& origin, Derived derive
       const std::string where = std::string("patterns.") + name;
       PatternReference p;
       p.path = r.text(r.member(patterns[name], where, "path"), where + ".path");
-      const json& b = r.array(r.member(patterns[name], where, "bounds"), where + ".bounds");
-      if (b.size() != 4) r.fail(where + ".bounds", "expected [xmin, ymin, xmax, ymax]");
-      for (int k = 0; k < 4; ++k) p.bounds[k] = r.coordinate(b[k], at(where + ".bounds", static_cast<size_t>(k)));
-      if (p.bounds[0] >= p.bounds[2] || p.bounds[1] >= p.bounds[3]) r.fail(where + ".bounds", "needs xmin < xmax and ymin < ymax");
+      p.bounds = read_bounds(r, r.member(patterns[name], where, "bounds"), where + ".bounds");
       *ref = p;
     }
   }

@@ -466,12 +466,8 @@ void place_on_page(Pattern& source, Pattern& target, const PageOptions& page) {
     const double mm_per_px = std::min(room_x / pattern->width_px(), room_y / pattern->height_px());
     pattern->placement.mm_per_px = mm_per_px;
     // Centred: the top-left corner is half the picture left of and above the
-    // origin. Letting the search move the second picture a little would
-    // help: eight one-growth searches at offsets of 6 to 8.5 mm against
-    // eight at the centre, each pair's best kept, gave a mean IoU of 0.905 /
-    // 0.902 / 0.902 against 0.901 / 0.881 / 0.898 on the nine bench pairs
-    // (seeds 1-3). Not done: the second picture would no longer sit where
-    // the person drew it.
+    // origin. The fast search may move the target picture from here a
+    // little (SolveOptions::target_shift_mm).
     pattern->placement.origin_mm =
         Vec2(-0.5 * mm_per_px * pattern->width_px(), 0.5 * mm_per_px * pattern->height_px());
   }

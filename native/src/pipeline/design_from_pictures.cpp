@@ -4,6 +4,7 @@
 #include <chrono>
 #include <exception>
 #include <optional>
+#include <sstream>
 
 #include "popup/error.h"
 #include "search/worker_pool.h"
@@ -20,10 +21,14 @@ struct Finished {
   double rank = 0.0;  // lower is better
 };
 
-Finished finish(const Solution& solution, const Design& common, const Pattern& source, const Pattern& target,
+Finished finish(const Solution& solution, const Design& common, const Pattern& source, const Pattern& given_target,
                 const DesignOptions& options) {
   Finished f{common, &solution};
   Design& design = f.design;
+  // The target picture where the search placed it for this design.
+  Pattern target = given_target;
+  target.placement.origin_mm += solution.target_shift_mm;
+  design.target->bounds = target.bounds_mm();
   design.tree = solution.tree;
   simulate(design);
   // The energy stays the search's, so that the design and its alternatives
@@ -67,6 +72,12 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
                             const DesignOptions& options, const ProgressCallback& progress) {
   options.solve.validate();
   check_page_size(options.page.width_mm, options.page.height_mm);  // before the pictures are read
+  if (options.solve.target_shift_mm > options.page.margin_mm) {
+    std::ostringstream message;
+    message << "the target picture may move at most the page's margin (" << options.page.margin_mm << " mm), not "
+            << options.solve.target_shift_mm << " mm";
+    throw Error(message.str());
+  }
   // Reading the pictures counts against the time limit and may be cancelled.
   const auto start = std::chrono::steady_clock::now();
   SolveOptions search = options.solve;
@@ -96,7 +107,8 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   common.target = PatternReference{target_path, target.bounds_mm()};
   common.options.ground_collision = o.ground_collision;
   common.options.search = SearchRequest{to_string(o.preset), o.seed,          o.max_mechanisms, o.max_extended,
-                                        o.alternatives,      o.time_limit_s, options.refine};
+                                        o.alternatives,      o.time_limit_s, options.refine,
+                                        o.target_shift_mm};
 
   // Each design is refined on its own (CGAL objects are never shared), so
   // they are finished side by side.
@@ -119,8 +131,10 @@ Design design_from_pictures(const std::string& source_path, const std::string& t
   Design design = std::move(finished.front().design);
   for (size_t i = 1; i < finished.size(); ++i) {
     const Design& alternative = finished[i].design;
+    std::optional<Eigen::Vector4d> moved;
+    if (alternative.target->bounds != design.target->bounds) moved = alternative.target->bounds;
     design.alternatives.push_back(Alternative{*alternative.energy, finished[i].solution->configuration.describe(),
-                                              alternative.tree, alternative.outlines, alternative.fidelity});
+                                              alternative.tree, alternative.outlines, alternative.fidelity, moved});
   }
   const SolveStats& stats = result.stats;
   SolveSummary& summary = design.solve.emplace();

@@ -75,6 +75,10 @@ std::vector<OptionSpec> make_table() {
              "Stop the search after this long, keeping the best design so far; 0: no limit"),
       number(Int, "alternatives", "solve", "--alternatives", solve.alternatives, 1, 20, "", "Ranked Designs",
              "How many designs the solve keeps, best first"),
+      number(Float, "target_shift", "solve", "--target-shift", solve.target_shift_mm, 0, 10,
+             "mm", "Target Shift",
+             "How far the fast preset may move the target picture from the page's centre so that the pop-up shows it "
+             "better; 0 keeps it centred"),
       toggle("refine", "solve", "--refine", true, "Refine",
              "Cut away the paper that lies outside both pictures (keeping strips along hinges and glue)"),
       number(Int, "dpi", "paint", "--dpi", paint.dpi, 10, 1200, "dpi", "Texture Resolution",

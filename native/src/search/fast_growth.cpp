@@ -24,6 +24,7 @@ double aimed_price(int k) { return 0.5 * std::pow(2.0, k); }
 // The tree as it is, seen from above in both flat states, and where each
 // body's points lie in the transformed one: what a new EP could add.
 struct FastGrowth::SeenNow {
+  const EnergyModel* model = nullptr;  // the tree's placement's
   Mechanism mechanism;
   VisibilityRaster rasters[2];
   std::vector<Pose> end;
@@ -40,7 +41,8 @@ std::optional<FastGrowth::SeenNow> FastGrowth::seen_now(const Candidate& current
     SeenNow seen;
     seen.mechanism = build_mechanism(decode(current.configuration, current.genes, evaluator_.space()),
                                      evaluator_.build_options());
-    const EnergyModel& model = evaluator_.model();
+    seen.model = &evaluator_.model(current.configuration.placement);
+    const EnergyModel& model = *seen.model;
     FlatLayout layouts[2];
     double cell_area = 0.0;
     EnergyTerms terms;
@@ -62,7 +64,7 @@ Genes FastGrowth::aimed_genes(const SeenNow& seen, const NodeSpec& spec, double 
     return p.node == spec.parent && p.index == spec.host_patch;
   });
   if (host == seen.mechanism.patches.end()) return Genes(static_cast<size_t>(gene_count(spec)), 0.5);
-  const EnergyModel& model = evaluator_.model();
+  const EnergyModel& model = *seen.model;
   const Pose& end = seen.end[static_cast<size_t>(host->body)];
   return aimed_extended_genes(spec, seen.mechanism, evaluator_.space(), [&](const Vec2& q) {
     const Vec3 moved = end * lift(q);
@@ -127,10 +129,11 @@ Candidate FastGrowth::evolve(const Configuration& c, const Genes& start, const s
   return evolve_together(std::move(one)).front();
 }
 
-Candidate FastGrowth::best_root() {
+Candidate FastGrowth::best_root(int placement) {
   std::vector<Evolution> roots;
   for (NodeType type : {NodeType::PM, NodeType::VM}) {
     Configuration c;
+    c.placement = placement;
     c.nodes.push_back(NodeSpec{type, -1, LinkageKind::Root, 0, 0, 0, false, 0});
     roots.push_back(evolution(c, Genes(static_cast<size_t>(c.gene_count()), 0.5), all_genes(c), true,
                               options_.root_population, options_.root_generations, options_.root_step));
@@ -155,7 +158,7 @@ void FastGrowth::run() {
   try {
     for (int r = 0; r < options_.restarts; ++r) {
       const long long budget_end = evaluator_.evaluations() + options_.evaluation_budget;  // the root's included
-      grown.push_back(grow(best_root(), budget_end));
+      grown.push_back(grow(best_root(r % evaluator_.placements()), budget_end));
       put_forward();
     }
     const size_t polished = std::min(grown.size(), static_cast<size_t>(designs_wanted_));
@@ -172,7 +175,7 @@ void FastGrowth::run() {
     const Candidate& best = evaluator_.best();
     if (!best.configuration.nodes.empty() &&
         std::none_of(grown.begin(), grown.end(), [&](const Candidate& c) { return c.genes == best.genes; })) {
-      if (polishing < grown.size() && grown[polishing].configuration.describe() == best.configuration.describe())
+      if (polishing < grown.size() && grown[polishing].configuration.key() == best.configuration.key())
         grown[polishing] = best;
       else
         grown.push_back(best);

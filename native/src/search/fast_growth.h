@@ -1,6 +1,7 @@
 // The fast preset's strategy: the better of the two roots, then the tree
 // grown one node at a time while a node pays for itself and the budget
-// lasts; that again from a new root for each restart, and the best trees
+// lasts; that again from a new root for each restart (each on the next
+// placement of the target picture, solver.h), and the best trees
 // grown polished and put forward as the design and its alternatives. Each
 // way of growing by one node is screened on a few random placements, an EP
 // also on a few aimed at the picture still bare (all of them one batch);
@@ -37,8 +38,9 @@ class FastGrowth {
   int max_mechanisms_, max_extended_, designs_wanted_;
   std::mt19937_64 rng_;
 
-  // The better of the two roots, each evolved from random genes.
-  Candidate best_root();
+  // The better of the two roots, each evolved from random genes, on one
+  // placement of the target picture.
+  Candidate best_root(int placement);
   // Grows the tree from `current` until no node pays or the evaluations
   // counted reach `budget_end`.
   Candidate grow(Candidate current, long long budget_end);

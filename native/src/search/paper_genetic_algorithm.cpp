@@ -87,7 +87,7 @@ void PaperGeneticAlgorithm::freeze_good_vertices(const Configuration& c, const G
   } catch (const Error&) {
     return;
   }
-  const EnergyModel& model = evaluator_.model();
+  const EnergyModel& model = evaluator_.model(0);  // the paper preset places the pictures once
   const double tol = 1.5 * model.options().raster_mm;
   const FlatLayout end_layout = flat_layout(m, FlatState::Transformed);
   const VisibilityRaster end_view = visibility(end_layout, model.options().raster_mm, model.grid_bounds());

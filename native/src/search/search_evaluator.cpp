@@ -13,19 +13,22 @@ Score score_of(const EnergyTerms& e) {
   return Score{e.complete && e.collision_free ? 0 : 1, e.objective};
 }
 
-Evaluator::Evaluator(const EnergyModel& model, const SearchSpace& space, const EvaluatorOptions& options,
+Evaluator::Evaluator(std::vector<const EnergyModel*> models, const SearchSpace& space, const EvaluatorOptions& options,
                      const ProgressCallback& progress, Clock::time_point started)
-    : model_(model), space_(space), options_(options), progress_(progress), start_(started) {
+    : models_(std::move(models)), space_(space), options_(options), progress_(progress), start_(started) {
   options_.threads = std::max(1u, options_.threads);
   pool_ = std::make_unique<WorkerPool>(options_.threads);
+  const EnergyModel& first = *models_.front();
   if (options_.device == Device::Cuda) {
-    gpu_ = std::make_unique<GpuEvaluator>(model_);  // says why when there is no GPU
-    if (model_.options().objective != Objective::Published)
+    gpu_ = std::make_unique<GpuEvaluator>(first);  // says why when there is no GPU
+    if (first.options().objective != Objective::Published)
       throw Error("the GPU evaluates the published energy only: use --preset paper with --device cuda, "
                   "or --device cpu (or auto) for the fast preset");
-  } else if (options_.device == Device::Auto && options_.gpu_when_auto && gpu_unavailable_reason().empty()) {
+    if (models_.size() > 1) throw Error("the GPU evaluates the target picture in one placement only");
+  } else if (options_.device == Device::Auto && options_.gpu_when_auto && models_.size() == 1 &&
+             gpu_unavailable_reason().empty()) {
     try {
-      gpu_ = std::make_unique<GpuEvaluator>(model_);
+      gpu_ = std::make_unique<GpuEvaluator>(first);
     } catch (const Error&) {
       // The device went away or is out of memory: the CPU does it all.
     }
@@ -35,7 +38,7 @@ Evaluator::Evaluator(const EnergyModel& model, const SearchSpace& space, const E
 double Evaluator::elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
 
 void Evaluator::note(const Configuration& c, const Genes& genes, const Score& s) {
-  const std::string key = c.describe();
+  const std::string key = c.key();
   auto it = archive_.find(key);
   if (it == archive_.end() || s < it->second.score) archive_[key] = Candidate{c, genes, s};
   if (best_.configuration.nodes.empty() || s < best_.score) best_ = Candidate{c, genes, s};
@@ -78,7 +81,7 @@ void Evaluator::report_done() {
 Score Evaluator::evaluate_one(const Trial& trial) const {
   try {
     const Mechanism m = build_mechanism(decode(*trial.configuration, trial.genes, space_), options_.build);
-    return score_of(model_.evaluate(m, trial.bound));
+    return score_of(model(trial.configuration->placement).evaluate(m, trial.bound));
   } catch (const std::exception&) {
     // Invalid parameters (popup::Error) or a failure deep inside a
     // library: either way this candidate is out, and the search goes on.

@@ -77,9 +77,11 @@ struct EvaluatorOptions {
 
 class Evaluator {
  public:
-  // Throws popup::Error when the GPU was asked for and cannot be used. The
-  // time limit and the seconds reported count from `started`.
-  Evaluator(const EnergyModel& model, const SearchSpace& space, const EvaluatorOptions& options,
+  // One energy model per placement of the target picture
+  // (Configuration::placement). Throws popup::Error when the GPU was asked
+  // for and cannot be used (it takes one placement only). The time limit
+  // and the seconds reported count from `started`.
+  Evaluator(std::vector<const EnergyModel*> models, const SearchSpace& space, const EvaluatorOptions& options,
             const ProgressCallback& progress, std::chrono::steady_clock::time_point started);
 
   // The scores of the trials, in their order. Throws SearchStopped.
@@ -116,7 +118,8 @@ class Evaluator {
   void set_finalists(std::vector<Candidate> finalists) { finalists_ = std::move(finalists); }
   const std::vector<Candidate>& finalists() const { return finalists_; }
 
-  const EnergyModel& model() const { return model_; }
+  const EnergyModel& model(int placement) const { return *models_[static_cast<size_t>(placement)]; }
+  int placements() const { return static_cast<int>(models_.size()); }
   const SearchSpace& space() const { return space_; }
   const BuildOptions& build_options() const { return options_.build; }
   WorkerPool& pool() { return *pool_; }
@@ -126,7 +129,7 @@ class Evaluator {
  private:
   using Clock = std::chrono::steady_clock;
 
-  const EnergyModel& model_;
+  std::vector<const EnergyModel*> models_;
   const SearchSpace& space_;
   EvaluatorOptions options_;
   ProgressCallback progress_;

@@ -56,6 +56,10 @@ std::string Configuration::describe() const {
   return out.str();
 }
 
+std::string Configuration::key() const {
+  return placement == 0 ? describe() : describe() + " #" + std::to_string(placement);
+}
+
 namespace {
 
 // Two genes to an interval inside [lo, hi]: each places one end.

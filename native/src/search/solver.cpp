@@ -79,6 +79,7 @@ void SolveOptions::validate() const {
   require_in_range("threads", threads);
   require_in_range("alternatives", alternatives);
   require_in_range("time_limit", time_limit_s);
+  require_in_range("target_shift", target_shift_mm);
   if (!(fast_seen_weight >= 0 && fast_seen_weight <= 100)) throw Error("the fast preset's seen weight must be within 0..100");
   fast.validate();
   require_range("the search's constraint samples", search_constraint_samples, 3, 10000);
@@ -138,6 +139,14 @@ SearchSpace search_space(const Pattern& source, const Pattern& target, const Sol
   return space;
 }
 
+std::vector<Vec2> target_shifts(const SolveOptions& options) {
+  const double d = options.target_shift_mm;
+  if (options.preset != Preset::Fast || d == 0.0) return {Vec2::Zero()};
+  const std::vector<Vec2> all = {Vec2(0, 0),  Vec2(d, 0),  Vec2(-d, 0), Vec2(0, d),
+                                 Vec2(0, -d), Vec2(d, d), Vec2(-d, -d), Vec2(d, -d)};
+  return std::vector<Vec2>(all.begin(), all.begin() + std::min<long>(static_cast<long>(all.size()), options.fast.restarts));
+}
+
 namespace {
 
 // The designs reported: enough candidates checked that the wanted ones
@@ -168,6 +177,40 @@ EvaluatorOptions evaluator_options(const SolveOptions& options) {
   return e;
 }
 
+// The energy models of one placement of the target picture.
+struct PlacedModels {
+  Vec2 shift;
+  std::unique_ptr<EnergyModel> search, final, published;
+};
+
+std::vector<PlacedModels> placed_models(const Pattern& source, const Pattern& target, const SolveOptions& options) {
+  std::vector<PlacedModels> placed;
+  for (const Vec2& shift : target_shifts(options)) {
+    Pattern moved = target;
+    moved.placement.origin_mm += shift;
+    PlacedModels m;
+    m.shift = shift;
+    m.search = std::make_unique<EnergyModel>(source, moved, search_energy_options(options));
+    m.final = std::make_unique<EnergyModel>(source, moved, final_energy_options(options));
+    if (m.search->options().objective != Objective::Published) {
+      // The designs reported carry the paper's energy beside the objective
+      // they were ranked by; the collisions were checked already.
+      EnergyOptions published = final_energy_options(options);
+      published.objective = Objective::Published;
+      published.check_collisions = false;
+      m.published = std::make_unique<EnergyModel>(source, moved, published);
+    }
+    placed.push_back(std::move(m));
+  }
+  return placed;
+}
+
+std::vector<const EnergyModel*> search_models(const std::vector<PlacedModels>& placed) {
+  std::vector<const EnergyModel*> models;
+  for (const PlacedModels& m : placed) models.push_back(m.search.get());
+  return models;
+}
+
 // One solve: the energy models, the evaluator, the preset's strategy, then
 // the designs reported.
 class Search {
@@ -175,19 +218,9 @@ class Search {
   Search(const Pattern& source, const Pattern& target, const SolveOptions& options, const ProgressCallback& progress)
       : options_(options),
         started_(std::chrono::steady_clock::now()),
-        search_model_(source, target, search_energy_options(options)),
-        final_model_(source, target, final_energy_options(options)),
+        placed_(placed_models(source, target, options)),
         space_(search_space(source, target, options)),
-        evaluator_(search_model_, space_, evaluator_options(options), progress, started_) {
-    if (search_model_.options().objective != Objective::Published) {
-      // The designs reported carry the paper's energy beside the objective
-      // they were ranked by; the collisions were checked already.
-      EnergyOptions published = final_energy_options(options);
-      published.objective = Objective::Published;
-      published.check_collisions = false;
-      published_model_ = std::make_unique<EnergyModel>(source, target, published);
-    }
-  }
+        evaluator_(search_models(placed_), space_, evaluator_options(options), progress, started_) {}
 
   SolveResult run() {
     SolveResult result;
@@ -216,8 +249,7 @@ class Search {
   SolveOptions options_;
   // The time limit counts from here: building the energy models is part of the search.
   std::chrono::steady_clock::time_point started_;
-  EnergyModel search_model_, final_model_;
-  std::unique_ptr<EnergyModel> published_model_;
+  std::vector<PlacedModels> placed_;  // by Configuration::placement
   SearchSpace space_;
   Evaluator evaluator_;
 
@@ -234,7 +266,9 @@ class Search {
       if (entry.second.score.tier < 2) archived.push_back(entry.second);
     std::stable_sort(archived.begin(), archived.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
     for (const Candidate& c : archived)
-      if (std::none_of(ranked.begin(), ranked.end(), [&](const Candidate& f) { return f.genes == c.genes; }))
+      if (std::none_of(ranked.begin(), ranked.end(), [&](const Candidate& f) {
+            return f.genes == c.genes && f.configuration.placement == c.configuration.placement;
+          }))
         ranked.push_back(c);
     // Designs that fail the full checks drop out; look a little further down
     // the ranking for enough that pass.
@@ -252,11 +286,13 @@ class Search {
           Solution s;
           s.configuration = ranked[i].configuration;
           s.genes = ranked[i].genes;
+          const PlacedModels& placed = placed_[static_cast<size_t>(s.configuration.placement)];
+          s.target_shift_mm = placed.shift;
           try {
             s.tree = decode(s.configuration, s.genes, space_);
             const Mechanism m = build_mechanism(s.tree);
-            s.energy = final_model_.evaluate(m);
-            if (published_model_) s.energy = with_published_energy(s.energy, published_model_->evaluate(m));
+            s.energy = placed.final->evaluate(m);
+            if (placed.published) s.energy = with_published_energy(s.energy, placed.published->evaluate(m));
             checked[i] = std::move(s);
           } catch (const std::exception&) {
           }
