@@ -339,9 +339,11 @@ def run(args, nat, pipeline, render, scene, solve_arguments, progress, interrupt
     ranked = pipeline.alternatives_of(solved, nat)
     for k, entry in enumerate(ranked):
         iou = (entry.get("fidelity") or {}).get("iou")
-        print("popup: ranked design %d%s: %s%d patches, %s" % (
+        moved = pipeline.picture_shift_text(entry.get("target_bounds"))
+        print("popup: ranked design %d%s: %s%d patches, %s%s" % (
             k + 1, " (built)" if k + 1 == args.ranked else "", "IoU %.3f / %.3f, " % tuple(iou) if iou else "",
-            entry["patches"], entry["configuration"]), flush=True)
+            entry["patches"], entry["configuration"], "; target picture moved " + moved if moved else ""),
+            flush=True)
     if args.ranked > len(ranked):
         raise RuntimeError("the search found %d ranked design%s, so there is no ranked design %d: run again with "
                            "--ranked %d or less, or another --seed" % (len(ranked), "" if len(ranked) == 1 else "s",

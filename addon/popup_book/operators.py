@@ -211,9 +211,11 @@ class POPUP_OT_generate(_InBackground, bpy.types.Operator):
         viewport.frame_box(viewport.view_3d_spaces(_open_screens(context)), *render.motion_bounds(root, solver.module))
         energy = design.get("energy", {})
         cancelled = " (cancelled: the best so far)" if design.get("solve", {}).get("cancelled") else ""
-        announce(self, context, "INFO", "generated %s: %d patches, energy %.4f, %s, %.1f s%s%s" % (
+        moved = pipeline.picture_shift_text(design.get("patterns", {}).get("target", {}).get("bounds"))
+        announce(self, context, "INFO", "generated %s: %d patches, energy %.4f, %s, %.1f s%s%s%s" % (
             root.name, len(design["patches"]), energy.get("E", float("nan")),
             "collision-free" if energy.get("collision_free") else "COLLIDES", progress.elapsed(), cancelled,
+            "; the target picture moved %s, where the pop-up shows it better" % moved if moved else "",
             "; hid the startup cube" if cube is not None else ""))
         return {"FINISHED"}
 
@@ -274,6 +276,9 @@ class POPUP_OT_pick_alternative(_OnPopup, bpy.types.Operator):
             text += ".\nEnergy %.4f, %s" % (energy["E"], "collision-free" if energy.get("collision_free") else "colliding")
         if alternative.get("configuration"):
             text += ".\n" + alternative["configuration"]
+        moved = pipeline.picture_shift_text(alternative.get("target_bounds"))
+        if moved:
+            text += ".\nThe target picture moved %s from the page's centre" % moved
         return text
 
     @reported

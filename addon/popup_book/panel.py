@@ -8,7 +8,7 @@ import json
 
 import bpy
 
-from . import bake, operators, scene as popup_scene, solver
+from . import bake, operators, pipeline, scene as popup_scene, solver
 
 
 class _Sidebar:
@@ -85,6 +85,9 @@ class POPUP_PT_generate_page(_GenerateOptions, bpy.types.Panel):
         sub.prop(settings, "max_extended", text="Extended Patches")
         col.prop(settings, "ground_collision")
         _split(col.column()).prop(settings, "preset")
+        shift = col.column()
+        shift.active = settings.preset == "fast"  # the paper preset keeps the target centred
+        shift.prop(settings, "target_shift", text="Target Shift (mm)")
 
 
 class POPUP_PT_generate_more(_GenerateOptions, bpy.types.Panel):
@@ -167,6 +170,9 @@ class POPUP_PT_popup(_Sidebar, bpy.types.Panel):
         fidelity = _fidelity_text(design.get("fidelity"))
         if fidelity:
             col.label(text=fidelity)
+        moved = pipeline.picture_shift_text(design.get("patterns", {}).get("target", {}).get("bounds"))
+        for line in _wrap("Target moved %s" % moved if moved else "", 24):
+            col.label(text=line)
         made_with = json.loads(root.popup.made_with or "{}")
         if made_with:
             col.label(text="%s, %d + %d, seed %d" % (made_with["preset"].capitalize(), made_with["max_mechanisms"],

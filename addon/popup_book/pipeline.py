@@ -23,7 +23,7 @@ def solve_arguments(settings, device="auto"):
                 max_mechanisms=settings.max_mechanisms, max_extended=settings.max_extended,
                 ground_collision=settings.ground_collision, refine=settings.refine, page_width=settings.page_width,
                 page_height=settings.page_height, threads=settings.threads, time_limit=settings.time_limit,
-                device=device)
+                target_shift=settings.target_shift, device=device)
 
 
 class Progress:
@@ -119,18 +119,38 @@ def build(context_scene, native, design, folder, thickness_mm=0.0, name="Pop-up"
 
 def alternatives_of(design, native):
     """The ranked designs of a solve, best first: [{energy, fidelity (when
-    the solver gives it), configuration, linkage_tree, patches}]."""
+    the solver gives it), configuration, linkage_tree, patches, and
+    target_bounds (where its target picture lies) when the design names its
+    pictures}]."""
     best = {"energy": design.get("energy"), "fidelity": design.get("fidelity"),
             "configuration": design.get("solve", {}).get("configuration", ""),
             "linkage_tree": design["linkage_tree"], "patches": len(design["patches"])}
     if design.get("outlines") is not None:
         best["outlines"] = design["outlines"]
+    target = design.get("patterns", {}).get("target")
     ranked = [best]
     for alternative in design.get("alternatives", []):
         entry = dict(alternative)
         entry["patches"] = len(alternative_design(design, alternative, native)["patches"])
         ranked.append(entry)
+    if target is not None:
+        # Explicit for each, so that any of them can be built from any other.
+        for entry in ranked:
+            entry.setdefault("target_bounds", target["bounds"])
     return ranked
+
+
+def picture_shift_text(bounds):
+    """Where the solver moved the target picture (its bounds on the page)
+    from the page's centre, as '6 mm right, 6 mm up', or '' for nowhere."""
+    if not bounds:
+        return ""
+    moves = []
+    for along, positive, negative in (((bounds[0] + bounds[2]) / 2, "right", "left"),
+                                      ((bounds[1] + bounds[3]) / 2, "up", "down")):
+        if abs(along) >= 0.05:
+            moves.append("%g mm %s" % (round(abs(along), 1), positive if along > 0 else negative))
+    return ", ".join(moves)
 
 
 def alternative_design(design, alternative, native, ranking=None):
@@ -143,10 +163,13 @@ def alternative_design(design, alternative, native, ranking=None):
     for key in ("energy", "fidelity", "outlines"):
         if alternative.get(key) is not None:
             chosen[key] = alternative[key]
+    target = chosen.get("patterns", {}).get("target")
+    if alternative.get("target_bounds") is not None and target is not None:  # its target picture lies elsewhere
+        chosen["patterns"] = dict(chosen["patterns"], target=dict(target, bounds=alternative["target_bounds"]))
     if "solve" in chosen:
         chosen["solve"] = dict(chosen["solve"], configuration=alternative.get("configuration", ""))
     if ranking is not None:
-        file_keys = ("energy", "configuration", "linkage_tree", "outlines", "fidelity")
+        file_keys = ("energy", "configuration", "linkage_tree", "outlines", "fidelity", "target_bounds")
         chosen["alternatives"] = [{k: other[k] for k in file_keys if other.get(k) is not None} for other in ranking
                                   if other["linkage_tree"] != alternative["linkage_tree"]]
     return json.loads(native.simulate(json.dumps(chosen)))

@@ -12,7 +12,7 @@ from . import solver
 
 # The table's options the panel shows (the device is the add-on's preference).
 PANEL_OPTIONS = ("page_width", "page_height", "max_mechanisms", "max_extended", "ground_collision", "refine",
-                 "preset", "seed", "threads", "time_limit", "dpi", "redundant_paint", "paper")
+                 "preset", "target_shift", "seed", "threads", "time_limit", "dpi", "redundant_paint", "paper")
 CHOICE_LABELS = {"a4": "A4"}  # the rest are capitalised
 # (label, width mm, height mm); square is the table's default page.
 PAGE_SIZES = {"A4": ("A4", 210.0, 297.0), "A5": ("A5", 148.0, 210.0), "LETTER": ("Letter", 215.9, 279.4),

@@ -161,6 +161,7 @@ def test_picking_an_alternative_rebuilds_the_popup(popup, native, fresh_scene):
     root = bpy.data.objects[name]
     design = json.loads(root.popup.design)
     assert design["linkage_tree"] == alternatives[1]["linkage_tree"]
+    assert design["patterns"]["target"]["bounds"] == alternatives[1]["target_bounds"]  # where its picture lies
     assert root.popup.alternative == 1
     # The rebuilt design names itself and lists the rest of the ranking, the best first, as its alternatives.
     assert design["solve"]["configuration"] == alternatives[1]["configuration"]
@@ -188,3 +189,39 @@ def test_going_back_to_the_best_design_keeps_its_refined_outlines(native):
     assert back["linkage_tree"] == design["linkage_tree"] and back["outlines"] == design["outlines"]
     assert back["solve"]["configuration"] == design["solve"]["configuration"]
     assert [a["linkage_tree"] for a in back["alternatives"]] == [a["linkage_tree"] for a in design["alternatives"]]
+
+
+def test_each_ranked_design_is_built_where_its_target_picture_lies(native, tmp_path):
+    """The search may place each ranked design's target picture elsewhere:
+    building one puts its picture where it lies (the picture's own file
+    still), going back restores the best's, and building the third from the
+    second takes the third's placement, not the second's."""
+    from popup_book import pipeline
+    sample = pathlib.Path(__file__).resolve().parents[2] / "blend_samples" / "disk_to_triangle" / "design.json"
+    design = json.loads(sample.read_text())
+    assert len(design["alternatives"]) >= 2
+    target = design["patterns"]["target"]["bounds"]
+    moved = [target[0] + 6, target[1] - 6, target[2] + 6, target[3] - 6]
+    design["alternatives"][0]["target_bounds"] = moved
+    for alternative in design["alternatives"][1:]:
+        alternative.pop("target_bounds", None)  # the best's
+    ranked = pipeline.alternatives_of(design, native)
+    assert [r["target_bounds"] for r in ranked] == [target, moved] + [target] * (len(ranked) - 2)
+    second = pipeline.alternative_design(design, ranked[1], native, ranked)
+    assert second["patterns"]["target"] == dict(design["patterns"]["target"], bounds=moved)
+    assert second["patterns"]["source"] == design["patterns"]["source"]
+    assert pipeline.alternative_design(second, ranked[0], native, ranked)["patterns"] == design["patterns"]
+    assert pipeline.alternative_design(second, ranked[2], native, ranked)["patterns"] == design["patterns"]
+    # As the file keeps it: the rebuilt design's alternatives say where theirs lie.
+    path = tmp_path / "second.json"
+    path.write_text(json.dumps(second))
+    kept = json.loads(native.read_design(str(path)))
+    assert [a.get("target_bounds") for a in kept["alternatives"]] == [target] * (len(ranked) - 1)
+
+
+def test_the_panel_says_where_the_target_picture_moved():
+    from popup_book import pipeline
+    assert pipeline.picture_shift_text([-89.0, -101.0, 101.0, 89.0]) == "6 mm right, 6 mm down"
+    assert pipeline.picture_shift_text([-95.0, -91.5, 95.0, 98.5]) == "3.5 mm up"
+    assert pipeline.picture_shift_text([-95.0, -95.0, 95.0, 95.0]) == ""
+    assert pipeline.picture_shift_text(None) == ""
