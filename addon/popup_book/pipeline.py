@@ -119,14 +119,15 @@ def build(context_scene, native, design, folder, thickness_mm=0.0, name="Pop-up"
 
 def alternatives_of(design, native):
     """The ranked designs of a solve, best first: [{energy, fidelity (when
-    the solver gives it), configuration, linkage_tree, patches, and
-    target_bounds (where its target picture lies) when the design names its
-    pictures}]."""
+    the solver gives it), configuration, linkage_tree, patches, outlines
+    (where refined), the best's refinement report, and target_bounds (where
+    its target picture lies) when the design names its pictures}]."""
     best = {"energy": design.get("energy"), "fidelity": design.get("fidelity"),
             "configuration": design.get("solve", {}).get("configuration", ""),
             "linkage_tree": design["linkage_tree"], "patches": len(design["patches"])}
-    if design.get("outlines") is not None:
-        best["outlines"] = design["outlines"]
+    for key in ("outlines", "refinement"):
+        if design.get(key) is not None:
+            best[key] = design[key]
     target = design.get("patterns", {}).get("target")
     ranked = [best]
     for alternative in design.get("alternatives", []):
@@ -157,10 +158,13 @@ def alternative_design(design, alternative, native, ranking=None):
     """The design with another of its solve's linkage trees (and its refined
     outlines), re-simulated; given the solve's ranking (alternatives_of), the
     rest of it become its alternatives, in their order."""
+    # The refinement report is the refined design's own (its patch numbers):
+    # only the best's ranking entry carries it.
     chosen = {k: v for k, v in design.items()
-              if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy", "fidelity")}
+              if k not in ("patches", "hinges", "slits", "motion", "textures", "outlines", "energy", "fidelity",
+                           "refinement")}
     chosen["linkage_tree"] = alternative["linkage_tree"]
-    for key in ("energy", "fidelity", "outlines"):
+    for key in ("energy", "fidelity", "outlines", "refinement"):
         if alternative.get(key) is not None:
             chosen[key] = alternative[key]
     target = chosen.get("patterns", {}).get("target")

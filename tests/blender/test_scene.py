@@ -185,8 +185,12 @@ def test_going_back_to_the_best_design_keeps_its_refined_outlines(native):
     ranked = pipeline.alternatives_of(design, native)
     second = pipeline.alternative_design(design, ranked[1], native, ranked)
     assert second["outlines"] == design["alternatives"][0]["outlines"]
+    # The refinement report names the best's patches: an alternative with
+    # fewer would not even read with it.
+    assert design.get("refinement") and "refinement" not in second
     back = pipeline.alternative_design(second, ranked[0], native, ranked)
     assert back["linkage_tree"] == design["linkage_tree"] and back["outlines"] == design["outlines"]
+    assert back["refinement"] == design["refinement"]
     assert back["solve"]["configuration"] == design["solve"]["configuration"]
     assert [a["linkage_tree"] for a in back["alternatives"]] == [a["linkage_tree"] for a in design["alternatives"]]
 
